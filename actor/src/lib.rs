@@ -1,0 +1,19 @@
+//! trgail actor: the simulation side of the system.
+//!
+//! Data flow: [`mujoco`] wraps Debian's libmujoco 2.2.2 (a C shim, see its
+//! docs) into an immutable [`mujoco::Model`] and per-environment
+//! [`mujoco::Data`]. [`tasks`] binds a model to Pusher, Striker or Thrower by
+//! element names (observation, rewards, reset). [`ArmEnv`] runs one seeded
+//! episode loop; [`VecEnv`] steps a batch of them across threads, auto-resetting
+//! at episode end and keeping the final observation for bootstrapping.
+
+mod env;
+mod error;
+pub mod mujoco;
+pub mod tasks;
+mod vec_env;
+
+pub use env::{ArmEnv, Positions, StepOutcome};
+pub use error::EnvError;
+pub use tasks::{Task, TaskModel, ACT_DIM, EPISODE_STEPS, FRAME_SKIP, OBS_DIM};
+pub use vec_env::{EpisodeEnd, VecEnv, VecStep};

@@ -1,0 +1,85 @@
+//! Reset distributions (TASKS.md §6), written into a fresh `Data`.
+
+use super::{GoalPlacement, Task, TaskModel};
+use crate::mujoco::Data;
+use crate::EnvError;
+use rand::Rng;
+
+/// Striker ball start, world xy.
+pub const STRIKER_BALL_XY: [f64; 2] = [0.5, -0.175];
+/// Goal heights: Pusher/Striker disc body, Thrower box body.
+const STRIKER_GOAL_Z: f64 = -0.323;
+
+/// Resets `data` to a random start state of `tm.task` and runs `mj_forward`.
+pub fn randomize(tm: &TaskModel, data: &mut Data, rng: &mut impl Rng) -> Result<(), EnvError> {
+    data.reset()?;
+    for &q in &tm.arm_qpos {
+        data.qpos_mut()[q] = 0.0;
+    }
+    match tm.task {
+        Task::Pusher => {
+            let (ux, uy) = loop {
+                let uy: f64 = rng.random_range(-0.3..0.0);
+                let ux: f64 = rng.random_range(-0.2..0.2);
+                if (ux * ux + uy * uy).sqrt() > 0.17 {
+                    break (ux, uy);
+                }
+            };
+            set_object_slides(tm, data, ux, uy);
+            // The goal stays at its slides' zero (model default after reset).
+        }
+        Task::Striker => {
+            set_object_slides(tm, data, STRIKER_BALL_XY[0], STRIKER_BALL_XY[1]);
+            let (gx, gy) = loop {
+                let gx: f64 = rng.random_range(0.15..0.7);
+                let gy: f64 = rng.random_range(0.1..1.0);
+                if (gx - STRIKER_BALL_XY[0]).hypot(gy - STRIKER_BALL_XY[1]) > 0.17 {
+                    break (gx, gy);
+                }
+            };
+            // Yaw that turns the goal's local +y (the fence) along ball -> goal,
+            // so the fence stands behind the goal and its opening faces the ball.
+            let yaw = ((STRIKER_BALL_XY[0] - gx) / (gy - STRIKER_BALL_XY[1])).atan();
+            place_goal(tm, data, [gx, gy, STRIKER_GOAL_Z], yaw);
+        }
+        Task::Thrower => {
+            let a: f64 = rng.random_range(-0.3..0.3);
+            let b: f64 = rng.random_range(-0.3..0.3);
+            if let GoalPlacement::Slides { x, y, .. } = tm.goal_placement {
+                data.qpos_mut()[y] = a;
+                data.qpos_mut()[x] = b;
+            }
+            // The ball keeps the model default pose (just above the basket).
+        }
+    }
+    let noise = tm.task.arm_qvel_noise();
+    for &v in &tm.arm_dof {
+        data.qvel_mut()[v] = rng.random_range(-noise..noise);
+    }
+    data.forward()?;
+    Ok(())
+}
+
+fn set_object_slides(tm: &TaskModel, data: &mut Data, x: f64, y: f64) {
+    if let Some([sx, sy]) = tm.object_slides {
+        data.qpos_mut()[sx] = x;
+        data.qpos_mut()[sy] = y;
+    }
+}
+
+/// Puts the goal body at world `pos` with rotation `yaw` about z (where the model allows it).
+fn place_goal(tm: &TaskModel, data: &mut Data, pos: [f64; 3], yaw: f64) {
+    let quat = [(yaw / 2.0).cos(), 0.0, 0.0, (yaw / 2.0).sin()];
+    match tm.goal_placement {
+        GoalPlacement::Mocap { mocap } => data.set_mocap(mocap, pos, quat),
+        GoalPlacement::Free { qpos, dof } => {
+            data.qpos_mut()[qpos..qpos + 3].copy_from_slice(&pos);
+            data.qpos_mut()[qpos + 3..qpos + 7].copy_from_slice(&quat);
+            data.qvel_mut()[dof..dof + 6].fill(0.0);
+        }
+        GoalPlacement::Slides { x, y, base } => {
+            data.qpos_mut()[x] = pos[0] - base[0];
+            data.qpos_mut()[y] = pos[1] - base[1];
+        }
+    }
+}
