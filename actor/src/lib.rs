@@ -9,7 +9,9 @@
 
 mod env;
 mod error;
+mod mailbox;
 pub mod mujoco;
+pub mod rollout;
 pub mod tasks;
 mod vec_env;
 

@@ -2,8 +2,8 @@
 //!
 //! The envs are split into K contiguous chunks. The calling thread steps
 //! chunk 0 itself; K−1 persistent workers own the other chunks and receive
-//! them, with their actions, over a channel each step (the chunk box moves,
-//! nothing is allocated per step). Each env has its own `Data` and RNG over
+//! them, with their actions, through a spin-then-park [`Mailbox`] each step
+//! (the chunk box moves, nothing is allocated per step). Each env has its own `Data` and RNG over
 //! one shared read-only model, so a trajectory depends only on the env's
 //! seed and actions, never on the thread count.
 //!
@@ -12,9 +12,9 @@
 //! finished episode (for bootstrapping at truncation).
 
 use crate::env::ArmEnv;
+use crate::mailbox::Mailbox;
 use crate::tasks::{TaskModel, ACT_DIM, OBS_DIM};
 use crate::EnvError;
-use std::sync::mpsc::{channel, Receiver, Sender};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
@@ -155,8 +155,8 @@ enum Job {
 }
 
 struct Worker {
-    jobs: Sender<Job>,
-    done: Receiver<Box<Chunk>>,
+    jobs: Arc<Mailbox<Job>>,
+    done: Arc<Mailbox<Box<Chunk>>>,
     handle: Option<JoinHandle<()>>,
 }
 
@@ -209,11 +209,12 @@ impl VecEnv {
         let mut workers = Vec::new();
         let mut parked = Vec::new();
         for (w, chunk) in chunks.into_iter().enumerate() {
-            let (jobs, job_rx) = channel::<Job>();
-            let (done_tx, done) = channel::<Box<Chunk>>();
+            let jobs = Arc::new(Mailbox::default());
+            let done = Arc::new(Mailbox::default());
+            let (job_rx, done_tx) = (jobs.clone(), done.clone());
             let handle = std::thread::Builder::new()
                 .name(format!("env-worker-{}", w + 1))
-                .spawn(move || worker_loop(job_rx, done_tx))
+                .spawn(move || worker_loop(&job_rx, &done_tx))
                 .map_err(|e| EnvError::BadConfig(format!("cannot start a worker thread: {e}")))?;
             workers.push(Worker {
                 jobs,
@@ -297,10 +298,12 @@ impl VecEnv {
     fn run(&mut self, job: fn(Box<Chunk>) -> Job, local: fn(&mut Chunk)) -> Result<(), EnvError> {
         let mut lost = None;
         for (w, worker) in self.workers.iter().enumerate() {
-            if let Some(chunk) = self.parked[w].take() {
-                if let Err(back) = worker.jobs.send(job(chunk)) {
-                    let (Job::Reset(c) | Job::Step(c)) = back.0;
-                    self.parked[w] = Some(c);
+            match self.parked[w].take() {
+                Some(chunk) if worker.handle.as_ref().is_some_and(|h| !h.is_finished()) => {
+                    worker.jobs.put(job(chunk));
+                }
+                other => {
+                    self.parked[w] = other;
                     lost.get_or_insert(w + 1);
                 }
             }
@@ -313,15 +316,15 @@ impl VecEnv {
             if self.parked[w].is_some() {
                 continue; // never sent
             }
-            match worker.done.recv() {
-                Ok(mut chunk) => {
+            match worker.done.take() {
+                Some(mut chunk) => {
                     if let Some(e) = chunk.error.take() {
                         error.get_or_insert(e);
                     }
                     self.batch.copy_from(chunk.first, &chunk.out);
                     self.parked[w] = Some(chunk);
                 }
-                Err(_) => {
+                None => {
                     lost.get_or_insert(w + 1);
                 }
             }
@@ -333,8 +336,19 @@ impl VecEnv {
     }
 }
 
-fn worker_loop(jobs: Receiver<Job>, done: Sender<Box<Chunk>>) {
-    while let Ok(job) = jobs.recv() {
+/// Closes the done mailbox when the worker exits, even by panic, so the
+/// caller never waits on a dead worker.
+struct CloseOnDrop<'a>(&'a Mailbox<Box<Chunk>>);
+
+impl Drop for CloseOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.close();
+    }
+}
+
+fn worker_loop(jobs: &Mailbox<Job>, done: &Mailbox<Box<Chunk>>) {
+    let _close = CloseOnDrop(done);
+    while let Some(job) = jobs.take() {
         let chunk = match job {
             Job::Reset(mut c) => {
                 c.reset();
@@ -345,18 +359,15 @@ fn worker_loop(jobs: Receiver<Job>, done: Sender<Box<Chunk>>) {
                 c
             }
         };
-        if done.send(chunk).is_err() {
-            return;
-        }
+        done.put(chunk);
     }
 }
 
 impl Drop for VecEnv {
     fn drop(&mut self) {
         for w in &mut self.workers {
-            // Closing the job channel ends the worker loop.
-            let (dead_tx, _) = channel();
-            drop(std::mem::replace(&mut w.jobs, dead_tx));
+            // Closing the job mailbox ends the worker loop.
+            w.jobs.close();
             if let Some(h) = w.handle.take() {
                 let _ = h.join();
             }

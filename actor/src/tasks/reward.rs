@@ -12,10 +12,13 @@ pub const BOX_HALF_WIDTH: f64 = 0.075;
 pub const STRIKE_THRESHOLD: f64 = 0.1;
 /// Thrower: the ball counts as landed once its centre is below this height.
 pub const LANDING_HEIGHT: f64 = -0.25;
-/// Thrower fallback (models without a `goal_floor` geom): ball centre at or
-/// below the resting height on the box floor (−0.322 + 0.03 + 0.004 margin),
-/// used only together with the xy test, inside which the table is unreachable.
-pub const FLOOR_REST_HEIGHT: f64 = -0.288;
+/// Thrower fallback (models without a `goal_floor` geom): the ball counts as
+/// on the box floor when its centre is at or below this height. A ball resting
+/// on the floor plate (top −0.322, ball radius 0.03) sits at −0.2904 under
+/// MuJoCo 2.2.2's margin rule (−0.2884 under 4.x's); this allows ~2 mm above
+/// either. Used only together with the xy square test, inside which the ball
+/// cannot reach the table (whose resting height is 3 mm lower).
+pub const FLOOR_REST_HEIGHT: f64 = -0.286;
 
 /// Euclidean distance in 3-D.
 pub fn dist3(a: [f64; 3], b: [f64; 3]) -> f64 {

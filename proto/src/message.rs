@@ -1,0 +1,92 @@
+//! The [`Message`] trait every wire type implements, the registry of kind tags, and
+//! [`AnyMessage`] for consumers that take whatever arrives (recorder, replay).
+
+use serde::de::DeserializeOwned;
+use serde::Serialize;
+
+use crate::episode::EpisodeSummary;
+use crate::error::ValidationError;
+use crate::fragment::RolloutFragment;
+use crate::header::Header;
+
+/// Kind tags, one per message type, written in the codec prefix. Never reuse a retired tag.
+pub mod kind {
+    /// [`RolloutFragment`](crate::RolloutFragment).
+    pub const ROLLOUT_FRAGMENT: u8 = 1;
+    /// [`EpisodeSummary`](crate::EpisodeSummary).
+    pub const EPISODE_SUMMARY: u8 = 2;
+}
+
+/// A message that travels on the wire: a serde type with a kind tag and a validity check.
+///
+/// [`encode`](crate::encode) and [`decode`](crate::decode) both call [`Message::validate`], so
+/// an invalid message is never sent and never handed to a consumer.
+pub trait Message: Serialize + DeserializeOwned {
+    /// Tag written in the codec prefix; unique per type (see [`kind`]).
+    const KIND: u8;
+    /// Human-readable type name for errors and logs.
+    const NAME: &'static str;
+
+    /// The message's header.
+    fn header(&self) -> &Header;
+
+    /// Checks the header, every array length against the dimensions, every float for
+    /// finiteness, and the type's own invariants.
+    fn validate(&self) -> Result<(), ValidationError>;
+
+    /// A guess at the encoded body size in bytes, used to reserve the output buffer.
+    fn size_hint(&self) -> usize {
+        0
+    }
+}
+
+/// Any message of this protocol version, as [`decode_any`](crate::decode_any) returns it.
+// The bulk of every variant is on the heap; the inline size (a few hundred bytes of `Vec`
+// headers) is moved about once per message, so boxing would buy nothing.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, PartialEq)]
+#[non_exhaustive]
+pub enum AnyMessage {
+    /// Kind [`kind::ROLLOUT_FRAGMENT`].
+    RolloutFragment(RolloutFragment),
+    /// Kind [`kind::EPISODE_SUMMARY`].
+    EpisodeSummary(EpisodeSummary),
+}
+
+impl AnyMessage {
+    /// The kind tag of the message held.
+    pub fn kind(&self) -> u8 {
+        match self {
+            Self::RolloutFragment(_) => RolloutFragment::KIND,
+            Self::EpisodeSummary(_) => EpisodeSummary::KIND,
+        }
+    }
+
+    /// The type name of the message held.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Self::RolloutFragment(_) => RolloutFragment::NAME,
+            Self::EpisodeSummary(_) => EpisodeSummary::NAME,
+        }
+    }
+
+    /// The header of the message held.
+    pub fn header(&self) -> &Header {
+        match self {
+            Self::RolloutFragment(m) => m.header(),
+            Self::EpisodeSummary(m) => m.header(),
+        }
+    }
+}
+
+impl From<RolloutFragment> for AnyMessage {
+    fn from(m: RolloutFragment) -> Self {
+        Self::RolloutFragment(m)
+    }
+}
+
+impl From<EpisodeSummary> for AnyMessage {
+    fn from(m: EpisodeSummary) -> Self {
+        Self::EpisodeSummary(m)
+    }
+}

@@ -1,0 +1,133 @@
+//! Command-line definitions (clap derive). Every flag has help text a
+//! newcomer can follow; defaults equal the well-known values.
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+use trgail_actor::Task;
+
+/// trgail — train robot-arm policies with TRGAIL (GAIL + task-achievement
+/// rewards) on MuJoCo Pusher, Striker and Thrower.
+#[derive(Debug, Parser)]
+#[command(name = "trgail", version, about, long_about = None)]
+pub struct Cli {
+    /// More log output on stderr (-v info, -vv debug, -vvv trace). RUST_LOG overrides.
+    #[arg(short, long, action = clap::ArgAction::Count, global = true)]
+    pub verbose: u8,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Top-level subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Inspect and run the simulated tasks.
+    #[command(subcommand)]
+    Env(EnvCommand),
+    /// Measure performance against a baseline taken in the same run.
+    #[command(subcommand)]
+    Bench(BenchCommand),
+}
+
+/// `trgail env ...`
+#[derive(Debug, Subcommand)]
+pub enum EnvCommand {
+    /// Print a task's dimensions, timing, control and joint ranges.
+    Info(EnvInfoArgs),
+    /// Run episodes with a scripted policy and print each episode's score and return.
+    Rollout(RolloutArgs),
+}
+
+/// `trgail bench ...`
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// Environment steps/s against a bare mj_step loop on the same model and threads.
+    Env(BenchEnvArgs),
+}
+
+/// Which task, and optionally which model file.
+#[derive(Debug, Args)]
+pub struct TaskArgs {
+    /// Task: pusher, striker or thrower.
+    #[arg(long, value_parser = parse_task)]
+    pub task: Task,
+    /// Load this MJCF file instead of the embedded model. It must have the
+    /// task's body and joint names (e.g. Gymnasium's pusher.xml for pusher).
+    #[arg(long, value_name = "PATH")]
+    pub model: Option<PathBuf>,
+}
+
+/// `trgail env info`
+#[derive(Debug, Args)]
+pub struct EnvInfoArgs {
+    #[command(flatten)]
+    pub task: TaskArgs,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// A policy that needs no training.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ScriptedKind {
+    /// Uniform random torques over the control range.
+    Random,
+    /// Zero torques.
+    Zero,
+}
+
+/// `trgail env rollout`
+#[derive(Debug, Args)]
+pub struct RolloutArgs {
+    #[command(flatten)]
+    pub task: TaskArgs,
+    /// Policy to run.
+    #[arg(long, value_enum, default_value_t = ScriptedKind::Random)]
+    pub policy: ScriptedKind,
+    /// Number of episodes (100 steps each).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    pub episodes: u32,
+    /// Seed of the resets and of the random policy; the same seed gives the same episodes.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Environments run side by side (results do not depend on it).
+    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=65_536))]
+    pub envs: u32,
+    /// Threads stepping the environments (results do not depend on it).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=256))]
+    pub threads: u32,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `trgail bench env`
+#[derive(Debug, Args)]
+pub struct BenchEnvArgs {
+    #[command(flatten)]
+    pub task: TaskArgs,
+    /// Environments in the batch.
+    #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=65_536))]
+    pub envs: u32,
+    /// Threads stepping the batch (and running the raw mj_step baseline).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=256))]
+    pub threads: u32,
+    /// Seconds to measure each of the two loops.
+    #[arg(long, default_value_t = 3.0, value_parser = parse_seconds)]
+    pub seconds: f64,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn parse_task(s: &str) -> Result<Task, String> {
+    s.parse::<Task>().map_err(|e| e.to_string())
+}
+
+fn parse_seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("{s:?} is not a number of seconds"))?;
+    if v.is_finite() && (0.05..=3600.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{s} is out of range: use 0.05 to 3600 seconds"))
+    }
+}

@@ -1,0 +1,33 @@
+//! Subcommand implementations; each module handles one command group.
+
+mod bench_env;
+mod env;
+
+use crate::cli::{BenchCommand, Command, EnvCommand, TaskArgs};
+use anyhow::Context;
+use std::sync::Arc;
+use trgail_actor::TaskModel;
+
+/// Runs one parsed command.
+pub fn run(command: Command) -> anyhow::Result<()> {
+    match command {
+        Command::Env(EnvCommand::Info(a)) => env::info(&a),
+        Command::Env(EnvCommand::Rollout(a)) => env::rollout(&a),
+        Command::Bench(BenchCommand::Env(a)) => bench_env::run(&a),
+    }
+}
+
+/// Loads the task's model (embedded, or `--model`), with the path in the error.
+fn load_task(args: &TaskArgs) -> anyhow::Result<Arc<TaskModel>> {
+    let what = match &args.model {
+        Some(p) => format!("cannot use {} as the {} model", p.display(), args.task),
+        None => format!("cannot load the embedded {} model", args.task),
+    };
+    TaskModel::load(args.task, args.model.as_deref()).context(what)
+}
+
+/// Prints a value as pretty JSON on stdout.
+fn print_json(v: &serde_json::Value) -> anyhow::Result<()> {
+    println!("{}", serde_json::to_string_pretty(v)?);
+    Ok(())
+}
