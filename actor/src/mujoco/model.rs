@@ -122,11 +122,11 @@ impl Model {
         let rc = call(err.as_mut_ptr(), err.len() as i32, &mut out);
         drain_warning();
         let message = if rc != 0 {
-            Some(last_error())
+            Some(one_line(&last_error()))
         } else if out.is_null() {
             // SAFETY: MuJoCo NUL-terminates the error buffer it fills.
             let text = unsafe { std::ffi::CStr::from_ptr(err.as_ptr()) };
-            Some(text.to_string_lossy().trim().to_string())
+            Some(one_line(&text.to_string_lossy()))
         } else {
             None
         };
@@ -284,6 +284,11 @@ impl std::fmt::Debug for Model {
             .field("nu", &self.nu())
             .finish()
     }
+}
+
+/// MuJoCo's load messages span lines ("Error: ...\nObject name = ..."): join them.
+fn one_line(msg: &str) -> String {
+    msg.lines().map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join("; ")
 }
 
 /// A slice over a model-owned array of `n` elements (empty when `n == 0`,
