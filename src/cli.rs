@@ -89,7 +89,8 @@ pub struct RolloutArgs {
     /// Seed of the resets and of the random policy; the same seed gives the same episodes.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Environments run side by side (results do not depend on it).
+    /// Environments run side by side (each seeded from --seed and its index,
+    /// so the episodes depend on this number too).
     #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=65_536))]
     pub envs: u32,
     /// Threads stepping the environments (results do not depend on it).

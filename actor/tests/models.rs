@@ -73,16 +73,20 @@ fn a_model_of_another_task_is_refused() {
     assert!(TaskModel::load(Task::Thrower, Some(&p)).is_err());
 }
 
-/// Gymnasium's own pusher.xml (from the gymnasium wheel on PyPI; `.ci/run`
-/// fetches it with `deploy/fetch-gym-pusher.sh`) loads as a Pusher model.
+/// Gymnasium's own pusher.xml (from the gymnasium wheel on PyPI, fetched by
+/// `bash deploy/setup.sh test` into target/third-party/) loads as a Pusher
+/// model. `TRGAIL_GYM_PUSHER_XML` points elsewhere; in CI the file must exist.
 #[test]
 fn gymnasium_pusher_xml_loads_as_pusher() {
-    let Some(path) = std::env::var_os("TRGAIL_GYM_PUSHER_XML") else {
-        assert!(std::env::var_os("CI").is_none(), "CI must set TRGAIL_GYM_PUSHER_XML");
-        eprintln!("TRGAIL_GYM_PUSHER_XML not set: run deploy/fetch-gym-pusher.sh to check Gymnasium's pusher.xml");
+    let path = std::env::var_os("TRGAIL_GYM_PUSHER_XML").map(std::path::PathBuf::from).unwrap_or_else(|| {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/third-party/gymnasium/pusher.xml")
+    });
+    if !path.exists() {
+        assert!(std::env::var_os("CI").is_none(), "CI must provide {}", path.display());
+        eprintln!("{} missing: run `bash deploy/setup.sh test` to check Gymnasium's pusher.xml", path.display());
         return;
-    };
-    let tm = TaskModel::load(Task::Pusher, Some(Path::new(&path))).unwrap();
+    }
+    let tm = TaskModel::load(Task::Pusher, Some(&path)).unwrap();
     assert_eq!((tm.model.nq(), tm.model.nu()), (11, 7));
     let mut env = trgail_actor::ArmEnv::new(tm, 0).unwrap();
     let mut obs = [0.0; trgail_actor::OBS_DIM];

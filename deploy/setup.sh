@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# Installs what trgail needs on Debian 12 (idempotent; skips what is present).
+#   bash deploy/setup.sh        build/run dependencies: a C compiler, libmujoco-dev 2.2.2
+#   bash deploy/setup.sh test   the same, plus Gymnasium's pusher.xml (from the gymnasium
+#                               wheel on PyPI) for the model-compatibility test
+set -euo pipefail
+mode="${1:-run}"
+root="$(cd "$(dirname "$0")/.." && pwd)"
+
+as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
+
+missing=()
+[ -f /usr/include/mujoco/mujoco.h ] || missing+=(libmujoco-dev)
+command -v cc >/dev/null 2>&1 || missing+=(build-essential)
+if [ "$mode" = test ] && ! python3 -m pip --version >/dev/null 2>&1; then
+  missing+=(python3-pip)
+fi
+if [ "${#missing[@]}" -gt 0 ]; then
+  echo "setup: installing ${missing[*]}" >&2
+  as_root apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq "${missing[@]}" >/dev/null
+fi
+
+if [ "$mode" = test ]; then
+  dest="$root/target/third-party/gymnasium"
+  if [ ! -f "$dest/pusher.xml" ]; then
+    echo "setup: fetching Gymnasium's pusher.xml for the compatibility test" >&2
+    tmp="$(mktemp -d)"
+    python3 -m pip download --quiet --no-deps --dest "$tmp" gymnasium
+    mkdir -p "$dest"
+    python3 - "$tmp" "$dest" <<'PY'
+import glob, sys, zipfile
+wheel = glob.glob(sys.argv[1] + "/gymnasium-*.whl")[0]
+with zipfile.ZipFile(wheel) as z:
+    data = z.read("gymnasium/envs/mujoco/assets/pusher.xml")
+open(sys.argv[2] + "/pusher.xml", "wb").write(data)
+print("setup: Gymnasium pusher.xml from", wheel.rsplit("/", 1)[-1], file=sys.stderr)
+PY
+    rm -rf "$tmp"
+  fi
+fi

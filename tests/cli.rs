@@ -1,0 +1,112 @@
+//! End-to-end tests of the `trgail` binary: env info, env rollout, bench env,
+//! and every bad input giving one clear line and a non-zero exit.
+
+use serde_json::Value;
+use std::process::{Command, Output};
+
+fn trgail(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_trgail"))
+        .args(args)
+        .env_remove("RUST_BACKTRACE")
+        .output()
+        .expect("run trgail")
+}
+
+fn json_of(args: &[&str]) -> Value {
+    let out = trgail(args);
+    assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{args:?}: not JSON: {e}"))
+}
+
+/// A failing run: non-zero exit, a first stderr line starting with `error:`
+/// that contains `needle`, and no panic or backtrace.
+fn assert_clean_error(args: &[&str], needle: &str) {
+    let out = trgail(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "{args:?} succeeded");
+    assert!(!err.contains("panicked") && !err.contains("backtrace"), "{args:?}: {err}");
+    let first = err.lines().next().unwrap_or("");
+    assert!(first.starts_with("error:") && first.contains(needle), "{args:?}: {err}");
+}
+
+fn temp_file(name: &str, text: &str) -> String {
+    let dir = std::env::temp_dir().join(format!("trgail-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p.display().to_string()
+}
+
+#[test]
+fn env_info_json_for_every_task() {
+    for task in ["pusher", "striker", "thrower"] {
+        let v = json_of(&["env", "info", "--task", task, "--json"]);
+        assert_eq!(v["task"], task);
+        assert_eq!(v["obs_dim"], 23);
+        assert_eq!(v["act_dim"], 7);
+        assert_eq!(v["episode_steps"], 100);
+        assert_eq!(v["frame_skip"], 5);
+        assert_eq!(v["timestep"], 0.01);
+        assert_eq!(v["arm"].as_array().unwrap().len(), 7);
+    }
+    let text = trgail(&["env", "info", "--task", "thrower"]);
+    assert!(String::from_utf8_lossy(&text.stdout).contains("r_wrist_roll_joint"));
+}
+
+#[test]
+fn env_rollout_is_seeded() {
+    let args = ["env", "rollout", "--task", "pusher", "--policy", "random", "--episodes", "3", "--seed", "5", "--json"];
+    let a = json_of(&args);
+    let eps = a["episodes"].as_array().unwrap();
+    assert_eq!(eps.len(), 3);
+    for e in eps {
+        assert!(e["score"].as_u64().unwrap() <= 100);
+        assert!(e["return"].as_f64().unwrap() < 0.0);
+    }
+    let mean = eps.iter().map(|e| e["score"].as_f64().unwrap()).sum::<f64>() / 3.0;
+    assert_eq!(a["mean_score"].as_f64().unwrap(), mean);
+    // Same seed, more threads: identical episodes.
+    let mut other = args.to_vec();
+    other.extend(["--threads", "2"]);
+    assert_eq!(json_of(&other), a);
+    let mut seed6 = args.to_vec();
+    seed6[9] = "6";
+    assert_ne!(json_of(&seed6)["episodes"], a["episodes"]);
+    // The zero policy works on every task.
+    for task in ["striker", "thrower"] {
+        let v = json_of(&["env", "rollout", "--task", task, "--policy", "zero", "--episodes", "1", "--json"]);
+        assert_eq!(v["episodes"].as_array().unwrap().len(), 1);
+    }
+}
+
+#[test]
+fn bench_env_reports_ratio_against_raw_loop() {
+    let v = json_of(&["bench", "env", "--task", "pusher", "--envs", "2", "--threads", "2", "--seconds", "0.2", "--json"]);
+    let env = v["env_steps_per_s"].as_f64().unwrap();
+    let raw = v["raw_mj_steps_per_s"].as_f64().unwrap();
+    assert_eq!(v["frame_skip"], 5);
+    assert!(env > 0.0 && raw > 0.0);
+    let ratio = v["ratio"].as_f64().unwrap();
+    assert!((ratio - env * 5.0 / raw).abs() < 1e-9 * ratio.max(1.0));
+    assert!(v["thread_scaling"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn bad_inputs_give_one_clear_line() {
+    assert_clean_error(&["env", "info", "--task", "walker"], "unknown task");
+    assert_clean_error(&["env", "rollout", "--task", "pusher", "--episodes", "many"], "many");
+    assert_clean_error(&["env", "rollout", "--task", "pusher", "--episodes", "0"], "0");
+    assert_clean_error(&["env", "rollout", "--task", "pusher", "--seed", "-3"], "-3");
+    assert_clean_error(&["bench", "env", "--task", "pusher", "--seconds", "nan"], "nan");
+    assert_clean_error(&["bench", "env", "--task", "pusher", "--threads", "0"], "0");
+    assert_clean_error(&["env", "info", "--task", "pusher", "--model", "/no/such/file.xml"], "/no/such/file.xml");
+    let broken = temp_file("broken.xml", "<mujoco><worldbody><geom type='sphere' size='x'/>");
+    assert_clean_error(&["env", "info", "--task", "pusher", "--model", &broken], "broken.xml");
+    let no_hand = temp_file(
+        "nohand.xml",
+        &trgail_actor::Task::Pusher.embedded_xml().replace("\"tips_arm\"", "\"fingertips\""),
+    );
+    assert_clean_error(&["env", "rollout", "--task", "pusher", "--model", &no_hand], "tips_arm");
+    let not_xml = temp_file("weights.xml", "\u{0}\u{1}binary junk");
+    assert_clean_error(&["env", "info", "--task", "striker", "--model", &not_xml], "weights.xml");
+}
