@@ -6,7 +6,8 @@
 //! - raw: K threads, each looping bare `mj_step` over its share of N states,
 //!   with random controls changed every 5 steps and a reset every 500 steps
 //!   (the same physics regime as the env loop, none of its bookkeeping);
-//! - env on 1 thread, when K > 1, for the scaling ratio.
+//! - env and raw on 1 thread, when K > 1, for the scaling ratios (the raw
+//!   one shows what the machine itself gives).
 //!
 //! The loops run in alternating rounds of 100 ms, so a change in machine
 //! speed during the run affects every loop alike.
@@ -34,22 +35,28 @@ pub fn run(args: &BenchEnvArgs) -> anyhow::Result<()> {
     let (n, k) = (args.envs as usize, args.threads as usize);
     let mut env = EnvLoop::new(&tm, n, k)?;
     let mut raw = RawLoop::new(&tm, n, k)?;
-    let mut single = if k > 1 { Some(EnvLoop::new(&tm, n, 1)?) } else { None };
+    let mut single = if k > 1 {
+        Some((EnvLoop::new(&tm, n, 1)?, RawLoop::new(&tm, n, 1)?))
+    } else {
+        None
+    };
     // Warm-up, then interleaved rounds.
     env.run_for(ROUND)?;
     raw.run_for(ROUND)?;
     let rounds = ((args.seconds / ROUND.as_secs_f64()).ceil() as usize).max(1);
-    let (mut e, mut r, mut s) = (Rate::default(), Rate::default(), Rate::default());
+    let [mut e, mut r, mut s, mut sr] = [(); 4].map(|_| Rate::default());
     for _ in 0..rounds {
         e.add(env.run_for(ROUND)?);
         r.add(raw.run_for(ROUND)?);
-        if let Some(l) = single.as_mut() {
-            s.add(l.run_for(ROUND)?);
+        if let Some((env1, raw1)) = single.as_mut() {
+            s.add(env1.run_for(ROUND)?);
+            sr.add(raw1.run_for(ROUND)?);
         }
     }
     let (env_rate, raw_rate) = (e.per_s(), r.per_s());
     let ratio = env_rate * FRAME_SKIP as f64 / raw_rate;
     let single = single.map(|_| s.per_s());
+    let raw_single = single.map(|_| sr.per_s());
     let v = json!({
         "task": tm.task.name(),
         "envs": n,
@@ -62,6 +69,8 @@ pub fn run(args: &BenchEnvArgs) -> anyhow::Result<()> {
         "ratio": ratio,
         "env_steps_per_s_1_thread": single,
         "thread_scaling": single.map(|s| env_rate / s),
+        "raw_mj_steps_per_s_1_thread": raw_single,
+        "raw_thread_scaling": raw_single.map(|s| raw_rate / s),
     });
     if args.json {
         return print_json(&v);
@@ -73,8 +82,9 @@ pub fn run(args: &BenchEnvArgs) -> anyhow::Result<()> {
         raw_rate / FRAME_SKIP as f64
     );
     println!("ratio              {ratio:>12.3}   (env x frame skip / raw)");
-    if let Some(s) = single {
-        println!("1-thread env/s     {s:>12.0}   scaling {:.2}x", env_rate / s);
+    if let (Some(s), Some(rs)) = (single, raw_single) {
+        println!("1-thread env/s     {s:>12.0}   env scaling {:.2}x", env_rate / s);
+        println!("1-thread raw/s     {rs:>12.0}   raw scaling {:.2}x (what the machine gives)", raw_rate / rs);
     }
     Ok(())
 }
