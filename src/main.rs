@@ -1,13 +1,16 @@
 //! `trgail`: the one command-line binary. Parses arguments, sets up logging,
 //! runs the chosen subcommand and turns any error into one clear line.
 
-mod cli;
-mod commands;
-
 use clap::Parser;
+use trgail::{cli, commands};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    // Small MLPs: candle's thread pool costs more than it gives (STACK.md).
+    // Set before any candle call; a user's RAYON_NUM_THREADS wins.
+    if std::env::var_os("RAYON_NUM_THREADS").is_none() {
+        std::env::set_var("RAYON_NUM_THREADS", "1");
+    }
     let cli = cli::Cli::parse();
     init_tracing(cli.verbose);
     match commands::run(cli.command) {

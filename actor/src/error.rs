@@ -40,6 +40,9 @@ pub enum EnvError {
     /// A configuration value was out of range (env count, thread count, ...).
     #[error("invalid environment configuration: {0}")]
     BadConfig(String),
+    /// A policy failed to produce actions.
+    #[error("policy failed: {0}")]
+    Policy(String),
     /// A worker thread of a vectorized environment stopped unexpectedly.
     #[error("environment worker thread {0} stopped unexpectedly")]
     WorkerLost(usize),

@@ -6,6 +6,8 @@
 //! element names (observation, rewards, reset). [`ArmEnv`] runs one seeded
 //! episode loop; [`VecEnv`] steps a batch of them across threads, auto-resetting
 //! at episode end and keeping the final observation for bootstrapping.
+//! [`RolloutWorker`] is the actor loop: latest policy snapshot in, rollout
+//! fragments and episode summaries out, through transport-agnostic traits.
 
 mod env;
 mod error;
@@ -14,8 +16,10 @@ pub mod mujoco;
 pub mod rollout;
 pub mod tasks;
 mod vec_env;
+pub mod worker;
 
 pub use env::{ArmEnv, Positions, StepOutcome};
 pub use error::EnvError;
 pub use tasks::{Task, TaskModel, ACT_DIM, EPISODE_STEPS, FRAME_SKIP, OBS_DIM};
-pub use vec_env::{EpisodeEnd, VecEnv, VecStep};
+pub use vec_env::{env_seed, EpisodeEnd, VecEnv, VecStep};
+pub use worker::{PolicySource, RolloutSink, RolloutWorker, WorkerConfig, WorkerError, WorkerStats};

@@ -7,11 +7,12 @@ use crate::EnvError;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::sync::Arc;
+use trgail_proto::nets::InferencePolicy;
 
 /// A policy over a batch: fills actions [n, 7] from observations [n, 23].
 pub trait BatchPolicy {
     /// Writes one action row per observation row.
-    fn act(&mut self, obs: &[f32], actions: &mut [f32]);
+    fn act(&mut self, obs: &[f32], actions: &mut [f32]) -> Result<(), EnvError>;
 }
 
 /// Policies that need no network: for smoke tests, baselines and benchmarks.
@@ -42,7 +43,7 @@ impl ScriptedPolicy {
 }
 
 impl BatchPolicy for ScriptedPolicy {
-    fn act(&mut self, _obs: &[f32], actions: &mut [f32]) {
+    fn act(&mut self, _obs: &[f32], actions: &mut [f32]) -> Result<(), EnvError> {
         match self {
             ScriptedPolicy::Zero => actions.fill(0.0),
             ScriptedPolicy::Random { lo, hi, rng } => {
@@ -53,6 +54,36 @@ impl BatchPolicy for ScriptedPolicy {
                 }
             }
         }
+        Ok(())
+    }
+}
+
+/// A trained policy from a snapshot: the mean action (deterministic) or a sample.
+pub struct SnapshotPolicy {
+    policy: InferencePolicy,
+    deterministic: bool,
+    rng: ChaCha8Rng,
+    logp: Vec<f32>,
+}
+
+impl SnapshotPolicy {
+    /// Wraps a loaded policy; `seed` drives sampling when not deterministic.
+    pub fn new(policy: InferencePolicy, deterministic: bool, seed: u64) -> SnapshotPolicy {
+        SnapshotPolicy {
+            policy,
+            deterministic,
+            rng: ChaCha8Rng::seed_from_u64(seed ^ 0xE7A1_0000),
+            logp: Vec::new(),
+        }
+    }
+}
+
+impl BatchPolicy for SnapshotPolicy {
+    fn act(&mut self, obs: &[f32], actions: &mut [f32]) -> Result<(), EnvError> {
+        self.logp.resize(actions.len() / ACT_DIM, 0.0);
+        self.policy
+            .act(obs, self.deterministic, &mut self.rng, actions, &mut self.logp)
+            .map_err(|e| EnvError::Policy(e.to_string()))
     }
 }
 
@@ -76,7 +107,7 @@ pub fn run_episodes(
     while out.len() < episodes {
         let mut round = Vec::with_capacity(n);
         for _ in 0..EPISODE_STEPS {
-            policy.act(&obs, &mut actions);
+            policy.act(&obs, &mut actions)?;
             let step = venv.step(&actions)?;
             obs.copy_from_slice(step.obs);
             round.extend_from_slice(step.episodes);

@@ -17,7 +17,7 @@ fn trajectory(tm: &Arc<TaskModel>, seed: u64) -> Vec<u32> {
         env.reset(&mut obs).unwrap();
         bits.extend(obs.iter().map(|x| x.to_bits()));
         for _ in 0..EPISODE_STEPS {
-            policy.act(&obs, &mut action);
+            policy.act(&obs, &mut action).unwrap();
             let s = env.step(&action, &mut obs).unwrap();
             bits.extend(obs.iter().map(|x| x.to_bits()));
             bits.push(s.dense_reward.to_bits());
@@ -51,7 +51,7 @@ fn vec_run(tm: &Arc<TaskModel>, threads: usize) -> (Vec<u32>, Vec<(usize, u32, u
     let mut actions = vec![0.0; n * ACT_DIM];
     let (mut bits, mut eps) = (Vec::new(), Vec::new());
     for _ in 0..2 * EPISODE_STEPS {
-        policy.act(&obs, &mut actions);
+        policy.act(&obs, &mut actions).unwrap();
         let s = venv.step(&actions).unwrap();
         obs.copy_from_slice(s.obs);
         bits.extend(s.obs.iter().chain(s.dense_reward).map(|x| x.to_bits()));

@@ -104,6 +104,24 @@ pub enum ValidationError {
         /// The offending value.
         value: f32,
     },
+    /// A number is outside its allowed range (a negative variance, a zero count, ...).
+    #[error("{field}[{index}] = {value} is not {expected}")]
+    Range {
+        /// The field.
+        field: &'static str,
+        /// Flat index into the array (0 for a scalar).
+        index: usize,
+        /// The offending value.
+        value: f64,
+        /// What was expected, e.g. `">= 0"`.
+        expected: &'static str,
+    },
+    /// A field that must hold data is empty.
+    #[error("{field} is empty")]
+    Empty {
+        /// The field.
+        field: &'static str,
+    },
     /// `final_obs_index` is not strictly increasing.
     #[error("final_obs_index[{position}] = {index} does not exceed the previous entry {previous}")]
     FinalObsIndexOrder {

@@ -5,7 +5,7 @@
 //! | `trgail/<run>/rollout/<actor>` | actor | [`RolloutFragment`](crate::RolloutFragment) |
 //! | `trgail/<run>/episodes/<actor>` | actor | [`EpisodeSummary`](crate::EpisodeSummary) |
 //! | `trgail/<run>/expert` | expert source | expert transitions |
-//! | `trgail/<run>/policy` | learner | policy snapshots |
+//! | `trgail/<run>/policy` | learner | [`PolicySnapshot`](crate::PolicySnapshot) |
 //! | `trgail/<run>/disc` | discriminator | discriminator snapshots |
 //! | `trgail/<run>/metrics/<role>` | any role | metrics |
 //! | `trgail/<run>/alive/<role>/<id>` | any role | liveliness token |

@@ -9,6 +9,7 @@
 //! ```text
 //! actor ──RolloutFragment──► trgail/<run>/rollout/<actor>  ──► learner, discriminator
 //! actor ──EpisodeSummary───► trgail/<run>/episodes/<actor> ──► learner (logs), recorder
+//! learner ─PolicySnapshot──► trgail/<run>/policy            ──► actors (InferencePolicy)
 //! ```
 //!
 //! A sender builds a message with a [`Header`] (`Header::new(run, sender, seq)`), encodes it
@@ -40,22 +41,31 @@
 //! # Failure
 //!
 //! Nothing here panics on any input. Bad input is a typed, matchable error: [`KeyError`],
-//! [`ValidationError`], [`EncodeError`], [`DecodeError`].
+//! [`ValidationError`], [`EncodeError`], [`DecodeError`], and [`nets::NetError`] for weights.
+//!
+//! # Networks
+//!
+//! [`nets`] holds the candle definitions (policy, value, normalizer, the actors' fast
+//! [`nets::InferencePolicy`]) that a [`PolicySnapshot`]'s plain bytes load into.
 //!
 //! # Features
 //!
 //! `testing`: random constructors (`Header::random`, `FragmentDims::random`,
-//! `RolloutFragment::random`, `EpisodeSummary::random`) for tests in other crates.
+//! `RolloutFragment::random`, `EpisodeSummary::random`, `PolicySnapshot::random`,
+//! `nets::random_policy_weights`) for tests in other crates.
 
 mod codec;
 mod episode;
+mod expert;
 mod error;
 mod fragment;
 mod header;
 mod keys;
 mod message;
+pub mod nets;
 #[cfg(any(test, feature = "testing"))]
 mod random;
+mod snapshot;
 mod validate;
 
 pub use codec::{decode, decode_any, encode, peek_kind, MAGIC, MAX_BODY_BYTES, PREFIX_LEN};
@@ -67,4 +77,6 @@ pub use fragment::{
 pub use header::{now_ns, Header, PROTOCOL_VERSION};
 pub use keys::{validate_segment, Keys, MAX_SEGMENT_LEN, ROOT};
 pub use message::{kind, AnyMessage, Message};
+pub use snapshot::PolicySnapshot;
+pub use expert::ExpertBatch;
 pub use validate::check_finite;

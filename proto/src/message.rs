@@ -5,9 +5,11 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 use crate::episode::EpisodeSummary;
+use crate::expert::ExpertBatch;
 use crate::error::ValidationError;
 use crate::fragment::RolloutFragment;
 use crate::header::Header;
+use crate::snapshot::PolicySnapshot;
 
 /// Kind tags, one per message type, written in the codec prefix. Never reuse a retired tag.
 pub mod kind {
@@ -15,6 +17,10 @@ pub mod kind {
     pub const ROLLOUT_FRAGMENT: u8 = 1;
     /// [`EpisodeSummary`](crate::EpisodeSummary).
     pub const EPISODE_SUMMARY: u8 = 2;
+    /// [`PolicySnapshot`](crate::PolicySnapshot).
+    pub const POLICY_SNAPSHOT: u8 = 3;
+    /// [`ExpertBatch`](crate::ExpertBatch).
+    pub const EXPERT_BATCH: u8 = 4;
 }
 
 /// A message that travels on the wire: a serde type with a kind tag and a validity check.
@@ -51,6 +57,10 @@ pub enum AnyMessage {
     RolloutFragment(RolloutFragment),
     /// Kind [`kind::EPISODE_SUMMARY`].
     EpisodeSummary(EpisodeSummary),
+    /// Kind [`kind::POLICY_SNAPSHOT`].
+    PolicySnapshot(PolicySnapshot),
+    /// Kind [`kind::EXPERT_BATCH`].
+    ExpertBatch(ExpertBatch),
 }
 
 impl AnyMessage {
@@ -59,6 +69,8 @@ impl AnyMessage {
         match self {
             Self::RolloutFragment(_) => RolloutFragment::KIND,
             Self::EpisodeSummary(_) => EpisodeSummary::KIND,
+            Self::PolicySnapshot(_) => PolicySnapshot::KIND,
+            Self::ExpertBatch(_) => ExpertBatch::KIND,
         }
     }
 
@@ -67,6 +79,8 @@ impl AnyMessage {
         match self {
             Self::RolloutFragment(_) => RolloutFragment::NAME,
             Self::EpisodeSummary(_) => EpisodeSummary::NAME,
+            Self::PolicySnapshot(_) => PolicySnapshot::NAME,
+            Self::ExpertBatch(_) => ExpertBatch::NAME,
         }
     }
 
@@ -75,6 +89,8 @@ impl AnyMessage {
         match self {
             Self::RolloutFragment(m) => m.header(),
             Self::EpisodeSummary(m) => m.header(),
+            Self::PolicySnapshot(m) => m.header(),
+            Self::ExpertBatch(m) => m.header(),
         }
     }
 }
@@ -88,5 +104,17 @@ impl From<RolloutFragment> for AnyMessage {
 impl From<EpisodeSummary> for AnyMessage {
     fn from(m: EpisodeSummary) -> Self {
         Self::EpisodeSummary(m)
+    }
+}
+
+impl From<PolicySnapshot> for AnyMessage {
+    fn from(m: PolicySnapshot) -> Self {
+        Self::PolicySnapshot(m)
+    }
+}
+
+impl From<ExpertBatch> for AnyMessage {
+    fn from(m: ExpertBatch) -> Self {
+        Self::ExpertBatch(m)
     }
 }

@@ -44,7 +44,7 @@ pub(crate) fn check_dim(
 }
 
 /// Fails with [`ValidationError::Length`] unless `len == expected`.
-fn check_len(field: &'static str, len: usize, expected: u64) -> Result<(), ValidationError> {
+pub(crate) fn check_len(field: &'static str, len: usize, expected: u64) -> Result<(), ValidationError> {
     let got = len as u64;
     if got == expected {
         Ok(())

@@ -7,7 +7,8 @@ use rand::SeedableRng;
 use serde::Serialize;
 use trgail_proto::{
     decode, decode_any, encode, peek_kind, AnyMessage, DecodeError, EpisodeSummary, FragmentDims,
-    Header, Message, RolloutFragment, ValidationError, MAGIC, PREFIX_LEN, PROTOCOL_VERSION,
+    Header, Message, PolicySnapshot, RolloutFragment, ValidationError, MAGIC, PREFIX_LEN,
+    PROTOCOL_VERSION,
 };
 
 /// Small fragment dimensions, and a seed for the contents.
@@ -29,6 +30,11 @@ fn summary() -> impl Strategy<Value = EpisodeSummary> {
     any::<u64>().prop_map(|seed| EpisodeSummary::random(&mut StdRng::seed_from_u64(seed)))
 }
 
+/// A small random architecture with real weights and a random normalizer state.
+fn snapshot() -> impl Strategy<Value = PolicySnapshot> {
+    any::<u64>().prop_map(|seed| PolicySnapshot::random(&mut StdRng::seed_from_u64(seed)))
+}
+
 /// Prefix + bincode body of `body`, with no validation: how a hostile or buggy peer writes.
 fn raw<T: Serialize>(version: u16, kind: u8, body: &T) -> Vec<u8> {
     let mut out = MAGIC.to_vec();
@@ -39,10 +45,11 @@ fn raw<T: Serialize>(version: u16, kind: u8, body: &T) -> Vec<u8> {
 }
 
 /// Every decode entry point; none may panic.
-fn decode_all_ways(bytes: &[u8]) -> [bool; 4] {
+fn decode_all_ways(bytes: &[u8]) -> [bool; 5] {
     [
         decode::<RolloutFragment>(bytes).is_ok(),
         decode::<EpisodeSummary>(bytes).is_ok(),
+        decode::<PolicySnapshot>(bytes).is_ok(),
         decode_any(bytes).is_ok(),
         peek_kind(bytes).is_ok(),
     ]
@@ -70,13 +77,23 @@ proptest! {
     }
 
     #[test]
+    fn snapshots_roundtrip(p in snapshot()) {
+        let bytes = encode(&p).unwrap();
+        prop_assert_eq!(peek_kind(&bytes).unwrap(), (PROTOCOL_VERSION, PolicySnapshot::KIND));
+        let back: PolicySnapshot = decode(&bytes).unwrap();
+        prop_assert_eq!(&back, &p);
+        prop_assert_eq!(encode(&back).unwrap(), bytes.clone());
+        prop_assert_eq!(decode_any(&bytes).unwrap(), AnyMessage::PolicySnapshot(p));
+    }
+
+    #[test]
     fn random_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..512)) {
         decode_all_ways(&bytes);
     }
 
     #[test]
     fn random_bodies_behind_a_valid_prefix_never_panic(
-        kind in 0u8..4,
+        kind in 0u8..5,
         body in prop::collection::vec(any::<u8>(), 0..512),
     ) {
         let mut bytes = MAGIC.to_vec();
@@ -87,11 +104,11 @@ proptest! {
     }
 
     #[test]
-    fn every_truncation_is_an_error(f in fragment(), s in summary()) {
-        for bytes in [encode(&f).unwrap(), encode(&s).unwrap()] {
+    fn every_truncation_is_an_error(f in fragment(), s in summary(), p in snapshot()) {
+        for bytes in [encode(&f).unwrap(), encode(&s).unwrap(), encode(&p).unwrap()] {
             for len in 0..bytes.len() {
-                let [a, b, c, _] = decode_all_ways(&bytes[..len]);
-                prop_assert!(!a && !b && !c, "prefix of {} of {} bytes decoded", len, bytes.len());
+                let [a, b, c, d, _] = decode_all_ways(&bytes[..len]);
+                prop_assert!(!a && !b && !c && !d, "prefix of {} of {} bytes decoded", len, bytes.len());
                 prop_assert_eq!(peek_kind(&bytes[..len]).is_ok(), len >= PREFIX_LEN);
             }
         }
@@ -108,6 +125,22 @@ proptest! {
             bytes[i] = value;
         }
         if let Ok(m) = decode::<RolloutFragment>(&bytes) {
+            prop_assert_eq!(m.validate(), Ok(()));
+        }
+        decode_all_ways(&bytes);
+    }
+
+    #[test]
+    fn corrupted_snapshots_never_panic_nor_yield_invalid_messages(
+        p in snapshot(),
+        edits in prop::collection::vec((any::<prop::sample::Index>(), any::<u8>()), 1..8),
+    ) {
+        let mut bytes = encode(&p).unwrap();
+        for (at, value) in edits {
+            let i = at.index(bytes.len());
+            bytes[i] = value;
+        }
+        if let Ok(m) = decode::<PolicySnapshot>(&bytes) {
             prop_assert_eq!(m.validate(), Ok(()));
         }
         decode_all_ways(&bytes);

@@ -7,7 +7,7 @@ use rand::SeedableRng;
 use serde::Serialize;
 use trgail_proto::{
     decode, encode, DecodeError, EncodeError, EpisodeSummary, FragmentDims, Message,
-    RolloutFragment, ValidationError, MAGIC, PROTOCOL_VERSION,
+    PolicySnapshot, RolloutFragment, ValidationError, MAGIC, PROTOCOL_VERSION,
 };
 
 /// A random fragment with at least one episode end, so `final_obs` is not empty.
@@ -202,5 +202,60 @@ fn fragment_shape_errors_are_refused() {
     assert!(matches!(
         refused(&f),
         ValidationError::FinalObsMissing { .. }
+    ));
+}
+
+#[test]
+fn policy_snapshot_invariants_hold_on_the_wire() {
+    let base = PolicySnapshot::random(&mut StdRng::seed_from_u64(6));
+    let mut empty = base.clone();
+    empty.weights.clear();
+    assert_eq!(refused(&empty), ValidationError::Empty { field: "weights" });
+    let mut nan = base.clone();
+    nan.obs_norm.mean[0] = f64::NAN;
+    assert!(matches!(
+        refused(&nan),
+        ValidationError::NonFinite {
+            field: "obs_norm.mean",
+            index: 0,
+            ..
+        }
+    ));
+    let mut negative = base.clone();
+    let last = negative.obs_norm.var.len() - 1;
+    negative.obs_norm.var[last] = -1e-3;
+    assert!(matches!(
+        refused(&negative),
+        ValidationError::Range {
+            field: "obs_norm.var",
+            ..
+        }
+    ));
+    let mut zero = base.clone();
+    zero.obs_norm.count = 0.0;
+    assert!(matches!(
+        refused(&zero),
+        ValidationError::Range {
+            field: "obs_norm.count",
+            ..
+        }
+    ));
+    let mut short = base.clone();
+    short.obs_norm.var.pop();
+    assert!(matches!(
+        refused(&short),
+        ValidationError::Length {
+            field: "obs_norm.var",
+            ..
+        }
+    ));
+    let mut wide = base;
+    wide.spec.hidden = vec![trgail_proto::nets::MAX_HIDDEN_WIDTH + 1];
+    assert!(matches!(
+        refused(&wide),
+        ValidationError::Dim {
+            field: "spec.hidden",
+            ..
+        }
     ));
 }

@@ -131,7 +131,7 @@ impl EnvLoop {
         let start = Instant::now();
         let mut steps = 0u64;
         while start.elapsed() < dur {
-            self.policy.act(&self.obs, &mut self.actions);
+            self.policy.act(&self.obs, &mut self.actions)?;
             let s = self.venv.step(&self.actions)?;
             self.obs.copy_from_slice(s.obs);
             steps += self.venv.len() as u64;

@@ -1,9 +1,14 @@
 //! Subcommand implementations; each module handles one command group.
 
 mod bench_env;
+mod bench_train;
 mod env;
+pub mod eval;
+mod expert;
+mod router;
+pub mod train;
 
-use crate::cli::{BenchCommand, Command, EnvCommand, TaskArgs};
+use crate::cli::{BenchCommand, Command, EnvCommand, ExpertCommand, TaskArgs};
 use anyhow::Context;
 use std::sync::Arc;
 use trgail_actor::TaskModel;
@@ -14,6 +19,13 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Env(EnvCommand::Info(a)) => env::info(&a),
         Command::Env(EnvCommand::Rollout(a)) => env::rollout(&a),
         Command::Bench(BenchCommand::Env(a)) => bench_env::run(&a),
+        Command::Bench(BenchCommand::Train(a)) => bench_train::run(&a),
+        Command::Train(a) => train::train(&a),
+        Command::Learner(a) => train::learner(&a),
+        Command::Actor(a) => train::actor(&a),
+        Command::Eval(a) => eval::run(&a),
+        Command::Expert(ExpertCommand::Record(a)) => expert::record(&a),
+        Command::Router(a) => router::run(&a),
     }
 }
 

@@ -1,6 +1,10 @@
 //! Command-line definitions (clap derive). Every flag has help text a
 //! newcomer can follow; defaults equal the well-known values.
 
+mod train;
+
+pub use train::{ActorArgs, EvalArgs, LearnerArgs, TrainArgs, TrainOverrides};
+
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 use trgail_actor::Task;
@@ -20,6 +24,20 @@ pub struct Cli {
 /// Top-level subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Train a policy: learner and actors in one process, each with its own
+    /// zenoh session on loopback (no router needed).
+    Train(TrainArgs),
+    /// Run the learner role alone (actors connect to it over zenoh).
+    Learner(LearnerArgs),
+    /// Run one actor role: environments + policy inference, publishing rollouts.
+    Actor(ActorArgs),
+    /// Evaluate a saved policy on a task (deterministic by default).
+    Eval(EvalArgs),
+    /// A zenoh router (for multi-host runs and docker compose): routes until killed.
+    Router(RouterArgs),
+    /// Expert demonstrations: record a policy's trajectories to MCAP.
+    #[command(subcommand)]
+    Expert(ExpertCommand),
     /// Inspect and run the simulated tasks.
     #[command(subcommand)]
     Env(EnvCommand),
@@ -37,11 +55,78 @@ pub enum EnvCommand {
     Rollout(RolloutArgs),
 }
 
+/// `trgail router`
+#[derive(Debug, Args)]
+pub struct RouterArgs {
+    #[command(flatten)]
+    pub zenoh: crate::transport::ZenohArgs,
+    /// Stop after this many seconds (default: run until killed).
+    #[arg(long, value_parser = parse_seconds)]
+    pub seconds: Option<f64>,
+}
+
+/// `trgail expert ...`
+#[derive(Debug, Subcommand)]
+pub enum ExpertCommand {
+    /// Run a policy deterministically and write its trajectories as ExpertBatch messages (MCAP).
+    Record(ExpertRecordArgs),
+}
+
+/// `trgail expert record`
+#[derive(Debug, Args)]
+pub struct ExpertRecordArgs {
+    /// Policy file (.safetensors) or checkpoint directory.
+    #[arg(long, value_name = "PATH")]
+    pub policy: PathBuf,
+    #[command(flatten)]
+    pub task: TaskArgs,
+    /// Trajectories to record (100 steps each).
+    #[arg(long, default_value_t = 15)]
+    pub episodes: usize,
+    /// Seed of the resets.
+    #[arg(long, default_value_t = 2_000_000)]
+    pub seed: u64,
+    /// Output MCAP file.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+}
+
 /// `trgail bench ...`
 #[derive(Debug, Subcommand)]
 pub enum BenchCommand {
     /// Environment steps/s against a bare mj_step loop on the same model and threads.
     Env(BenchEnvArgs),
+    /// End-to-end PPO steps/s over zenoh against the same envs + inference without learning.
+    Train(BenchTrainArgs),
+}
+
+/// `trgail bench train`
+#[derive(Debug, Args)]
+pub struct BenchTrainArgs {
+    /// Task: pusher, striker or thrower.
+    #[arg(long, value_parser = parse_task, default_value = "pusher")]
+    pub task: Task,
+    /// Seconds of training (and again of the no-learning baseline).
+    #[arg(long, default_value_t = 20.0, value_parser = parse_seconds)]
+    pub seconds: f64,
+    /// Actors.
+    #[arg(long, default_value_t = 2)]
+    pub actors: usize,
+    /// Environments per actor.
+    #[arg(long, default_value_t = 8)]
+    pub envs_per_actor: usize,
+    /// Steps per fragment, per env.
+    #[arg(long, default_value_t = 128)]
+    pub fragment_steps: usize,
+    /// Max policy lag (0 = synchronous).
+    #[arg(long, default_value_t = 1)]
+    pub max_policy_lag: u64,
+    /// Run directory for the training part [default: a temporary directory].
+    #[arg(long)]
+    pub run_dir: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Which task, and optionally which model file.
@@ -120,11 +205,11 @@ pub struct BenchEnvArgs {
     pub json: bool,
 }
 
-fn parse_task(s: &str) -> Result<Task, String> {
+pub(crate) fn parse_task(s: &str) -> Result<Task, String> {
     s.parse::<Task>().map_err(|e| e.to_string())
 }
 
-fn parse_seconds(s: &str) -> Result<f64, String> {
+pub(crate) fn parse_seconds(s: &str) -> Result<f64, String> {
     let v: f64 = s.parse().map_err(|_| format!("{s:?} is not a number of seconds"))?;
     if v.is_finite() && (0.05..=3600.0).contains(&v) {
         Ok(v)

@@ -1,0 +1,246 @@
+//! `RolloutWorker`: the actor loop. Steps a `VecEnv` with the latest policy
+//! snapshot and emits rollout fragments and episode summaries.
+//!
+//! The loop knows neither zenoh nor the learner: it holds a policy *source*
+//! and a rollout *sink* (Acme's seams), so it is testable alone and the
+//! transport is replaceable.
+
+use crate::tasks::{ACT_DIM, OBS_DIM};
+use crate::{EnvError, TaskModel, VecEnv};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use trgail_proto::nets::InferencePolicy;
+use trgail_proto::{EpisodeSummary, Header, PolicySnapshot, RolloutFragment};
+
+/// Where policy snapshots come from.
+pub trait PolicySource {
+    /// The newest snapshot that arrived since the last call, if any (non-blocking).
+    fn poll(&mut self) -> Option<PolicySnapshot>;
+}
+
+/// Where the worker's output goes.
+pub trait RolloutSink {
+    /// A header for the next outgoing message (run, sender, sequence, time).
+    fn header(&mut self) -> Header;
+    /// Delivers one fragment.
+    fn fragment(&mut self, fragment: RolloutFragment) -> Result<(), String>;
+    /// Delivers one episode summary.
+    fn episode(&mut self, summary: EpisodeSummary) -> Result<(), String>;
+}
+
+/// Settings of one worker.
+#[derive(Debug, Clone)]
+pub struct WorkerConfig {
+    /// Environments in the batch.
+    pub n_envs: usize,
+    /// Threads stepping them.
+    pub threads: usize,
+    /// Steps per fragment (each fragment holds `fragment_steps × n_envs` transitions).
+    pub fragment_steps: usize,
+    /// Seed of the envs and of action sampling.
+    pub seed: u64,
+    /// Synchronous mode (max policy lag 0): after each fragment, wait for a
+    /// snapshot newer than the one that produced it.
+    pub sync: bool,
+    /// Stop after this many fragments (None: until stopped).
+    pub max_fragments: Option<u64>,
+}
+
+/// Errors that stop the worker.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum WorkerError {
+    /// The environments failed.
+    #[error(transparent)]
+    Env(#[from] EnvError),
+    /// Policy inference failed on a loaded snapshot.
+    #[error("policy inference failed: {0}")]
+    Policy(String),
+    /// The sink refused output.
+    #[error("cannot deliver rollout output: {0}")]
+    Sink(String),
+}
+
+/// What a finished worker did.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct WorkerStats {
+    /// Fragments delivered.
+    pub fragments: u64,
+    /// Env steps taken (all envs).
+    pub env_steps: u64,
+    /// Episodes finished.
+    pub episodes: u64,
+    /// Snapshots that could not be loaded (wrong architecture, bad weights).
+    pub bad_snapshots: u64,
+    /// Seconds in policy inference.
+    pub infer_s: f64,
+    /// Seconds stepping the environments.
+    pub step_s: f64,
+    /// Seconds handing output to the sink (encode + publish).
+    pub send_s: f64,
+    /// Seconds waiting for a (newer) policy snapshot.
+    pub wait_s: f64,
+}
+
+/// The actor loop over one batch of environments.
+pub struct RolloutWorker {
+    cfg: WorkerConfig,
+    venv: VecEnv,
+    obs: Vec<f32>,
+    rng: ChaCha8Rng,
+    stats: WorkerStats,
+}
+
+impl RolloutWorker {
+    /// A worker over `cfg.n_envs` envs of `tm`.
+    pub fn new(tm: Arc<TaskModel>, cfg: WorkerConfig) -> Result<RolloutWorker, WorkerError> {
+        if cfg.fragment_steps == 0 {
+            return Err(EnvError::BadConfig("fragment steps must be at least 1".into()).into());
+        }
+        let mut venv = VecEnv::new(tm, cfg.n_envs, cfg.threads, cfg.seed)?;
+        let obs = venv.reset()?.to_vec();
+        Ok(RolloutWorker {
+            rng: ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x5EED_AC70),
+            cfg,
+            venv,
+            obs,
+            stats: WorkerStats::default(),
+        })
+    }
+
+    /// Runs until `stop` is set or `max_fragments` are delivered. Waits for
+    /// the first snapshot before acting.
+    pub fn run(
+        &mut self,
+        source: &mut dyn PolicySource,
+        sink: &mut dyn RolloutSink,
+        stop: &AtomicBool,
+    ) -> Result<WorkerStats, WorkerError> {
+        let t = Instant::now();
+        let Some(mut policy) = self.wait_policy(source, stop, None) else {
+            return Ok(self.stats.clone());
+        };
+        self.stats.wait_s += t.elapsed().as_secs_f64();
+        while !stop.load(Ordering::Relaxed) {
+            let fragment = self.collect(&policy, sink)?;
+            let version = fragment.policy_version;
+            let t = Instant::now();
+            sink.fragment(fragment).map_err(WorkerError::Sink)?;
+            self.stats.send_s += t.elapsed().as_secs_f64();
+            self.stats.fragments += 1;
+            if self.cfg.max_fragments.is_some_and(|m| self.stats.fragments >= m) {
+                break;
+            }
+            let t = Instant::now();
+            let newer = if self.cfg.sync {
+                self.wait_policy(source, stop, Some(version))
+            } else {
+                self.poll_policy(source)
+            };
+            self.stats.wait_s += t.elapsed().as_secs_f64();
+            if let Some(p) = newer {
+                policy = p;
+            }
+        }
+        Ok(self.stats.clone())
+    }
+
+    /// Loads the newest snapshot from `source`, if one arrived and loads.
+    fn poll_policy(&mut self, source: &mut dyn PolicySource) -> Option<InferencePolicy> {
+        let snap = source.poll()?;
+        match InferencePolicy::from_snapshot(&snap) {
+            Ok(p) => Some(p),
+            Err(e) => {
+                self.stats.bad_snapshots += 1;
+                tracing::warn!(version = snap.version, "ignoring a policy snapshot that does not load: {e}");
+                None
+            }
+        }
+    }
+
+    /// Blocks until a loadable snapshot newer than `after` arrives (or stop).
+    fn wait_policy(
+        &mut self,
+        source: &mut dyn PolicySource,
+        stop: &AtomicBool,
+        after: Option<u64>,
+    ) -> Option<InferencePolicy> {
+        while !stop.load(Ordering::Relaxed) {
+            if let Some(p) = self.poll_policy(source) {
+                if after.is_none_or(|v| p.version() > v) {
+                    return Some(p);
+                }
+            }
+            std::thread::sleep(Duration::from_micros(200));
+        }
+        None
+    }
+
+    /// Steps every env `fragment_steps` times with `policy`.
+    fn collect(&mut self, policy: &InferencePolicy, sink: &mut dyn RolloutSink) -> Result<RolloutFragment, WorkerError> {
+        let (n, t_max) = (self.cfg.n_envs, self.cfg.fragment_steps);
+        let mut f = RolloutFragment {
+            header: sink.header(),
+            policy_version: policy.version(),
+            n_envs: n as u32,
+            steps: t_max as u32,
+            obs_dim: OBS_DIM as u32,
+            act_dim: ACT_DIM as u32,
+            obs: Vec::with_capacity(t_max * n * OBS_DIM),
+            action: vec![0.0; t_max * n * ACT_DIM],
+            logp: vec![0.0; t_max * n],
+            task_reward: Vec::with_capacity(t_max * n),
+            dense_reward: Vec::with_capacity(t_max * n),
+            terminated: Vec::with_capacity(t_max * n),
+            truncated: Vec::with_capacity(t_max * n),
+            final_obs_index: Vec::new(),
+            final_obs: Vec::new(),
+            next_obs: Vec::new(),
+        };
+        for t in 0..t_max {
+            f.obs.extend_from_slice(&self.obs);
+            let actions = &mut f.action[t * n * ACT_DIM..(t + 1) * n * ACT_DIM];
+            let logp = &mut f.logp[t * n..(t + 1) * n];
+            let t0 = Instant::now();
+            policy
+                .act(&self.obs, false, &mut self.rng, actions, logp)
+                .map_err(|e| WorkerError::Policy(e.to_string()))?;
+            let t1 = Instant::now();
+            self.stats.infer_s += (t1 - t0).as_secs_f64();
+            let step = self.venv.step(actions)?;
+            self.stats.step_s += t1.elapsed().as_secs_f64();
+            f.task_reward.extend_from_slice(step.task_reward);
+            f.dense_reward.extend_from_slice(step.dense_reward);
+            f.terminated.extend_from_slice(step.terminated);
+            f.truncated.extend_from_slice(step.truncated);
+            for e in 0..n {
+                if step.terminated[e] || step.truncated[e] {
+                    f.final_obs_index.push((t * n + e) as u32);
+                    f.final_obs.extend_from_slice(&step.final_obs[e * OBS_DIM..(e + 1) * OBS_DIM]);
+                }
+            }
+            self.obs.copy_from_slice(step.obs);
+            let episodes: Vec<_> = step.episodes.to_vec();
+            for ep in episodes {
+                self.stats.episodes += 1;
+                let summary = EpisodeSummary {
+                    header: sink.header(),
+                    policy_version: policy.version(),
+                    env: ep.env as u32,
+                    score: ep.score,
+                    ret: ep.ret as f32,
+                    task_return: ep.score as f32,
+                    length: ep.length,
+                    success: ep.score > 0,
+                };
+                sink.episode(summary).map_err(WorkerError::Sink)?;
+            }
+        }
+        f.next_obs = self.obs.clone();
+        self.stats.env_steps += (t_max * n) as u64;
+        Ok(f)
+    }
+}

@@ -1,0 +1,263 @@
+//! From rollout fragments to one flat training batch: shape checks, successor observations,
+//! the batch's host arrays, and the helpers of the minibatch loop (shuffles, minibatch ranges,
+//! explained variance).
+
+use std::ops::Range;
+
+use candle_core::{Device, Tensor};
+use rand::Rng;
+use trgail_proto::nets::{NetSpec, ObsNormalizer, ValueNet};
+use trgail_proto::{Message, RolloutFragment};
+
+use crate::config::PpoConfig;
+use crate::error::LearnerError;
+use crate::gae::{gae, Block};
+use crate::reward_scale::RewardScaler;
+
+/// Checks that every fragment is valid and of the spec's dimensions, and that `rewards` holds
+/// one `[steps * n_envs]` vector of finite rewards per fragment. Returns the total number of
+/// transitions.
+pub fn check_fragments(
+    fragments: &[RolloutFragment],
+    rewards: &[Vec<f32>],
+    spec: &NetSpec,
+) -> Result<usize, LearnerError> {
+    if rewards.len() != fragments.len() {
+        return Err(LearnerError::Length {
+            what: "rewards (one vector per fragment)",
+            got: rewards.len(),
+            expected: fragments.len(),
+        });
+    }
+    let mut total = 0usize;
+    for (index, (f, r)) in fragments.iter().zip(rewards).enumerate() {
+        f.validate()
+            .map_err(|source| LearnerError::InvalidFragment { index, source })?;
+        if f.obs_dim != spec.obs_dim || f.act_dim != spec.act_dim {
+            return Err(LearnerError::Fragment {
+                index,
+                reason: format!(
+                    "obs_dim {} / act_dim {} differ from the policy's {} / {}",
+                    f.obs_dim, f.act_dim, spec.obs_dim, spec.act_dim
+                ),
+            });
+        }
+        if r.len() != f.transitions() {
+            return Err(LearnerError::Fragment {
+                index,
+                reason: format!("{} rewards for {} transitions", r.len(), f.transitions()),
+            });
+        }
+        if let Some(i) = r.iter().position(|v| !v.is_finite()) {
+            return Err(LearnerError::Fragment {
+                index,
+                reason: format!("reward {i} is {}", r[i]),
+            });
+        }
+        total += f.transitions();
+    }
+    Ok(total)
+}
+
+/// successor obs: [steps * n_envs, obs_dim] raw, row `t * n_envs + e` =
+/// [`RolloutFragment::successor_obs`]`(t, e)` (the final observation where the step ended an
+/// episode). Appended to `out`.
+pub fn push_successor_obs(
+    f: &RolloutFragment,
+    index: usize,
+    out: &mut Vec<f32>,
+) -> Result<(), LearnerError> {
+    for t in 0..f.steps as usize {
+        for e in 0..f.n_envs as usize {
+            let row = f
+                .successor_obs(t, e)
+                .ok_or_else(|| LearnerError::Fragment {
+                    index,
+                    reason: format!("no successor observation for step ({t}, {e})"),
+                })?;
+            out.extend_from_slice(row);
+        }
+    }
+    Ok(())
+}
+
+/// done: [steps * n_envs], `terminated || truncated`.
+pub fn done_flags(f: &RolloutFragment) -> Vec<bool> {
+    f.terminated
+        .iter()
+        .zip(&f.truncated)
+        .map(|(&a, &b)| a || b)
+        .collect()
+}
+
+/// The flat batch of an update, as tensors: `obs` [N, obs] (normalized), `actions` [N, act],
+/// the rest [N].
+pub(crate) struct Batch {
+    pub obs: Tensor,
+    pub actions: Tensor,
+    /// The behaviour policy's recorded log-probs.
+    pub logp: Tensor,
+    /// V(s) before the update.
+    pub values: Tensor,
+    pub returns: Tensor,
+    /// On the host: normalized per minibatch after each shuffle.
+    pub advantages: Vec<f32>,
+    /// Of `values` against `returns`.
+    pub explained_variance: f64,
+}
+
+/// What building a [`Batch`] needs from the learner.
+pub(crate) struct BatchPrep<'a> {
+    pub value: &'a ValueNet,
+    pub spec: &'a NetSpec,
+    pub cfg: &'a PpoConfig,
+    /// The normalizer already updated with the batch's observations.
+    pub obs_norm: &'a ObsNormalizer,
+}
+
+impl BatchPrep<'_> {
+    /// The flat batch of `fragments` (`n` transitions in all, already checked by
+    /// [`check_fragments`]): normalized observations, V(s) and V(s') by the value net, scaled
+    /// rewards (when `norm_reward`), GAE per fragment.
+    pub fn build(
+        &self,
+        fragments: &[RolloutFragment],
+        rewards: &[Vec<f32>],
+        n: usize,
+        scaler: &mut RewardScaler,
+    ) -> Result<Batch, LearnerError> {
+        let (od, ad) = (self.spec.obs_dim as usize, self.spec.act_dim as usize);
+        let ctx = LearnerError::candle;
+        // Rows 0..n: normalized obs; rows n..2n: normalized successor obs.
+        let mut x = vec![0.0f32; 2 * n * od];
+        let (mut actions, mut logp) = (Vec::with_capacity(n * ad), Vec::with_capacity(n));
+        let mut succ = Vec::with_capacity(n * od);
+        let mut offset = 0;
+        for (i, f) in fragments.iter().enumerate() {
+            let len = f.transitions() * od;
+            self.obs_norm
+                .normalize(&f.obs, &mut x[offset..offset + len]);
+            succ.clear();
+            push_successor_obs(f, i, &mut succ)?;
+            self.obs_norm
+                .normalize(&succ, &mut x[n * od + offset..n * od + offset + len]);
+            actions.extend_from_slice(&f.action);
+            logp.extend_from_slice(&f.logp);
+            offset += len;
+        }
+        let x = Tensor::from_vec(x, (2 * n, od), &Device::Cpu)
+            .map_err(ctx("building the value inputs"))?;
+        let v_all = self
+            .value
+            .forward(&x)
+            .and_then(|v| v.to_vec1::<f32>())
+            .map_err(ctx("computing the batch's values"))?;
+        let (values, next_values) = v_all.split_at(n);
+
+        let (mut advantages, mut returns) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        let mut at = 0;
+        for (f, r) in fragments.iter().zip(rewards) {
+            let t = f.transitions();
+            let mut scaled = r.clone();
+            let done = done_flags(f);
+            if self.cfg.norm_reward {
+                scaler.scale(&f.header.sender, f.n_envs as usize, &mut scaled, &done)?;
+            }
+            let block = Block {
+                steps: f.steps as usize,
+                n_envs: f.n_envs as usize,
+                rewards: &scaled,
+                values: &values[at..at + t],
+                next_values: &next_values[at..at + t],
+                terminated: &f.terminated,
+                done: &done,
+            };
+            let a = gae(&block, self.cfg.gamma, self.cfg.gae_lambda)?;
+            advantages.extend_from_slice(&a.advantages);
+            returns.extend_from_slice(&a.returns);
+            at += t;
+        }
+        let explained_variance = explained_variance(values, &returns);
+        let obs = x.narrow(0, 0, n).map_err(ctx("slicing the observations"))?;
+        let vec1 = |v: Vec<f32>| Tensor::from_vec(v, n, &Device::Cpu);
+        let batch = Batch {
+            obs,
+            actions: Tensor::from_vec(actions, (n, ad), &Device::Cpu)
+                .map_err(ctx("building the actions"))?,
+            logp: vec1(logp).map_err(ctx("building the log-probs"))?,
+            values: vec1(values.to_vec()).map_err(ctx("building the values"))?,
+            returns: vec1(returns).map_err(ctx("building the returns"))?,
+            advantages,
+            explained_variance,
+        };
+        Ok(batch)
+    }
+}
+
+/// A uniformly random permutation of `0..n` (Fisher–Yates).
+pub fn permutation<R: Rng + ?Sized>(n: usize, rng: &mut R) -> Vec<u32> {
+    let mut p: Vec<u32> = (0..n as u32).collect();
+    for i in (1..n).rev() {
+        let j = rng.random_range(0..=i);
+        p.swap(i, j);
+    }
+    p
+}
+
+/// `count` contiguous ranges covering `0..n`, sizes differing by at most one (empty ones
+/// dropped when `n < count`).
+pub fn minibatch_ranges(n: usize, count: usize) -> Vec<Range<usize>> {
+    let count = count.max(1);
+    (0..count)
+        .map(|i| (i * n / count)..((i + 1) * n / count))
+        .filter(|r| !r.is_empty())
+        .collect()
+}
+
+/// `1 − Var(target − pred) / Var(target)`: 1 is perfect, 0 is no better than the mean; NaN
+/// when the targets have no variance.
+pub fn explained_variance(pred: &[f32], target: &[f32]) -> f64 {
+    let var = |xs: &mut dyn Iterator<Item = f64>| {
+        let v: Vec<f64> = xs.collect();
+        let n = v.len().max(1) as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n
+    };
+    let var_y = var(&mut target.iter().map(|&y| f64::from(y)));
+    if var_y == 0.0 {
+        return f64::NAN;
+    }
+    let var_res = var(&mut pred
+        .iter()
+        .zip(target)
+        .map(|(&p, &y)| f64::from(y) - f64::from(p)));
+    1.0 - var_res / var_y
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn ranges_cover_everything_once() {
+        assert_eq!(minibatch_ranges(10, 3), [0..3, 3..6, 6..10]);
+        assert_eq!(minibatch_ranges(2, 4), [0..1, 1..2]);
+        assert_eq!(
+            minibatch_ranges(16384, 32).iter().map(|r| r.len()).max(),
+            Some(512)
+        );
+        let mut p = permutation(100, &mut rand_chacha::ChaCha8Rng::seed_from_u64(0));
+        p.sort();
+        assert_eq!(p, (0..100).collect::<Vec<u32>>());
+    }
+
+    #[test]
+    fn explained_variance_by_hand() {
+        // target (1, 2, 3, 4): var 1.25; pred (1, 2, 3, 3): residual (0, 0, 0, 1), var 0.1875.
+        // 1 − 0.1875 / 1.25 = 0.85
+        let ev = explained_variance(&[1.0, 2.0, 3.0, 3.0], &[1.0, 2.0, 3.0, 4.0]);
+        assert!((ev - 0.85).abs() < 1e-12);
+        assert!(explained_variance(&[0.0; 3], &[2.0; 3]).is_nan());
+    }
+}

@@ -1,0 +1,210 @@
+//! [`PpoConfig`]: every PPO hyper-parameter, with the well-known continuous-control defaults
+//! (CleanRL's `ppo_continuous_action.py`). Derived values are methods, not fields.
+
+use serde::{Deserialize, Serialize};
+use trgail_proto::nets::NetSpec;
+
+use crate::error::LearnerError;
+
+/// PPO hyper-parameters. Every field has a default; in a TOML or JSON file, unknown keys are
+/// an error (a typo never silently falls back to a default).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct PpoConfig {
+    /// Discount factor γ of returns and advantages.
+    pub gamma: f64,
+    /// GAE λ: 0 is one-step TD, 1 is Monte Carlo.
+    pub gae_lambda: f64,
+    /// Passes over each batch.
+    pub update_epochs: usize,
+    /// Minibatches per pass; a batch of N samples gives minibatches of ⌊N/n⌋ or ⌈N/n⌉.
+    pub num_minibatches: usize,
+    /// PPO clip ε of the probability ratio (and of the value change, with `clip_vloss`).
+    pub clip_coef: f64,
+    /// Clip the value loss around the values before the update.
+    pub clip_vloss: bool,
+    /// Weight of the entropy bonus in the loss.
+    pub ent_coef: f64,
+    /// Weight of the value loss in the loss.
+    pub vf_coef: f64,
+    /// Adam learning rate at the start of the run.
+    pub learning_rate: f64,
+    /// Adam ε (added to the denominator).
+    pub adam_eps: f64,
+    /// Anneal the learning rate linearly to 0 over the run (see [`Self::learning_rate_at`]).
+    pub anneal_lr: bool,
+    /// Clip the global gradient norm (policy and value together) to this.
+    pub max_grad_norm: f64,
+    /// Normalize advantages per minibatch (mean 0, std 1).
+    pub norm_adv: bool,
+    /// Scale rewards by the running std of the discounted return (see `RewardScaler`).
+    pub norm_reward: bool,
+    /// Scaled rewards are clipped to `[-reward_clip, reward_clip]`.
+    pub reward_clip: f64,
+    /// Normalized observations are clipped to `[-obs_clip, obs_clip]`.
+    pub obs_clip: f32,
+    /// Hidden-layer widths of both the policy and the value network.
+    pub hidden: Vec<u32>,
+    /// Seed of the initial weights and of the minibatch shuffles.
+    pub seed: u64,
+    /// Stop an update's epochs early once the mean approximate KL of an epoch exceeds this.
+    pub target_kl: Option<f64>,
+}
+
+impl Default for PpoConfig {
+    fn default() -> Self {
+        Self {
+            gamma: 0.99,
+            gae_lambda: 0.95,
+            update_epochs: 10,
+            num_minibatches: 32,
+            clip_coef: 0.2,
+            clip_vloss: true,
+            ent_coef: 0.0,
+            vf_coef: 0.5,
+            learning_rate: 3e-4,
+            adam_eps: 1e-5,
+            anneal_lr: true,
+            max_grad_norm: 0.5,
+            norm_adv: true,
+            norm_reward: true,
+            reward_clip: 10.0,
+            obs_clip: 10.0,
+            hidden: vec![64, 64],
+            seed: 1,
+            target_kl: None,
+        }
+    }
+}
+
+impl PpoConfig {
+    /// The learning rate when `progress` (0..=1, clamped) of the run is done:
+    /// `learning_rate · (1 − progress)` with `anneal_lr`, else `learning_rate`.
+    pub fn learning_rate_at(&self, progress: f64) -> f64 {
+        if self.anneal_lr {
+            let p = if progress.is_finite() {
+                progress.clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            self.learning_rate * (1.0 - p)
+        } else {
+            self.learning_rate
+        }
+    }
+
+    /// The network architecture for these dimensions (tanh, `hidden`).
+    pub fn net_spec(&self, obs_dim: u32, act_dim: u32) -> NetSpec {
+        NetSpec {
+            hidden: self.hidden.clone(),
+            ..NetSpec::new(obs_dim, act_dim)
+        }
+    }
+
+    /// Checks every field's range.
+    pub fn validate(&self) -> Result<(), LearnerError> {
+        let bad = |field: &'static str, reason: &str| {
+            Err(LearnerError::Config {
+                field,
+                reason: reason.to_string(),
+            })
+        };
+        let unit = |x: f64| (0.0..=1.0).contains(&x);
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        let non_negative = |x: f64| x.is_finite() && x >= 0.0;
+        if !unit(self.gamma) {
+            return bad("gamma", "must be in [0, 1]");
+        }
+        if !unit(self.gae_lambda) {
+            return bad("gae_lambda", "must be in [0, 1]");
+        }
+        if self.update_epochs == 0 {
+            return bad("update_epochs", "must be at least 1");
+        }
+        if self.num_minibatches == 0 {
+            return bad("num_minibatches", "must be at least 1");
+        }
+        for (field, value) in [
+            ("clip_coef", self.clip_coef),
+            ("learning_rate", self.learning_rate),
+            ("adam_eps", self.adam_eps),
+            ("max_grad_norm", self.max_grad_norm),
+            ("reward_clip", self.reward_clip),
+            ("obs_clip", f64::from(self.obs_clip)),
+        ] {
+            if !positive(value) {
+                return bad(field, "must be finite and > 0");
+            }
+        }
+        for (field, value) in [("ent_coef", self.ent_coef), ("vf_coef", self.vf_coef)] {
+            if !non_negative(value) {
+                return bad(field, "must be finite and >= 0");
+            }
+        }
+        if self.target_kl.is_some_and(|k| !positive(k)) {
+            return bad("target_kl", "must be finite and > 0 when set");
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_well_known_values() {
+        let c = PpoConfig::default();
+        assert_eq!((c.gamma, c.gae_lambda, c.clip_coef), (0.99, 0.95, 0.2));
+        assert_eq!((c.update_epochs, c.num_minibatches), (10, 32));
+        assert_eq!(
+            (c.learning_rate, c.adam_eps, c.max_grad_norm),
+            (3e-4, 1e-5, 0.5)
+        );
+        assert!(c.clip_vloss && c.anneal_lr && c.norm_adv && c.norm_reward);
+        assert_eq!(c.hidden, [64, 64]);
+        c.validate().unwrap();
+    }
+
+    #[test]
+    fn learning_rate_anneals_linearly() {
+        let c = PpoConfig::default();
+        assert_eq!(c.learning_rate_at(0.0), 3e-4);
+        assert!((c.learning_rate_at(0.25) - 2.25e-4).abs() < 1e-12);
+        assert_eq!(c.learning_rate_at(1.0), 0.0);
+        assert_eq!(c.learning_rate_at(7.0), 0.0);
+        let fixed = PpoConfig {
+            anneal_lr: false,
+            ..c
+        };
+        assert_eq!(fixed.learning_rate_at(0.9), 3e-4);
+    }
+
+    #[test]
+    fn partial_files_fill_defaults_and_typos_are_refused() {
+        let c: PpoConfig = serde_json::from_str(r#"{"ent_coef": 0.01, "hidden": [32]}"#).unwrap();
+        assert_eq!(c.ent_coef, 0.01);
+        assert_eq!(c.hidden, [32]);
+        assert_eq!(c.gamma, 0.99);
+        assert!(serde_json::from_str::<PpoConfig>(r#"{"gama": 0.9}"#).is_err());
+        let c = PpoConfig {
+            gamma: 1.5,
+            ..PpoConfig::default()
+        };
+        assert!(matches!(
+            c.validate(),
+            Err(LearnerError::Config { field: "gamma", .. })
+        ));
+        let c = PpoConfig {
+            clip_coef: 0.0,
+            ..PpoConfig::default()
+        };
+        assert!(matches!(
+            c.validate(),
+            Err(LearnerError::Config {
+                field: "clip_coef",
+                ..
+            })
+        ));
+    }
+}

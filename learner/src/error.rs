@@ -1,0 +1,117 @@
+//! [`LearnerError`]: every way the learner can refuse input or fail, matchable.
+
+use std::path::PathBuf;
+
+use thiserror::Error;
+use trgail_proto::nets::NetError;
+use trgail_proto::ValidationError;
+
+/// A learner call failed. Nothing is half-applied: an update that fails leaves the networks,
+/// optimizer and normalizers as they were, except where a variant says otherwise.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum LearnerError {
+    /// A configuration value is out of range.
+    #[error("invalid config: {field} {reason}")]
+    Config {
+        /// The [`PpoConfig`](crate::PpoConfig) field.
+        field: &'static str,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A network or weights operation failed.
+    #[error(transparent)]
+    Net(#[from] NetError),
+    /// A tensor operation failed; `context` says doing what.
+    #[error("{context}: {source}")]
+    Candle {
+        /// What was being done.
+        context: &'static str,
+        /// candle's error.
+        #[source]
+        source: candle_core::Error,
+    },
+    /// An array passed to a learner function has the wrong length.
+    #[error("{what} has {got} elements, expected {expected}")]
+    Length {
+        /// Which array.
+        what: &'static str,
+        /// Its length.
+        got: usize,
+        /// The length needed.
+        expected: usize,
+    },
+    /// Rollout fragment `index` of an update does not fit the learner (dimensions, shape).
+    #[error("fragment {index}: {reason}")]
+    Fragment {
+        /// Position in the `fragments` slice.
+        index: usize,
+        /// What does not fit.
+        reason: String,
+    },
+    /// Rollout fragment `index` failed validation.
+    #[error("fragment {index}: {source}")]
+    InvalidFragment {
+        /// Position in the `fragments` slice.
+        index: usize,
+        /// The validation failure.
+        #[source]
+        source: ValidationError,
+    },
+    /// The training losses became NaN or infinite (the update was abandoned midway: the
+    /// networks may hold the last finite step's values).
+    #[error("{what} is not finite in epoch {epoch}, minibatch {minibatch}")]
+    NonFinite {
+        /// Which quantity.
+        what: &'static str,
+        /// Epoch index.
+        epoch: usize,
+        /// Minibatch index.
+        minibatch: usize,
+    },
+    /// Reading or writing a checkpoint file failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// The IO error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A checkpoint's `meta.json` is not valid JSON of the expected shape.
+    #[error("{}: {source}", path.display())]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// The JSON error.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// A checkpoint file holds the wrong tensors or inconsistent state.
+    #[error("{}: {reason}", path.display())]
+    Checkpoint {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// The transport refused to carry a message (from a [`LearnerIo`](crate::LearnerIo)).
+    #[error("transport: {0}")]
+    Transport(String),
+    /// A checkpoint's weights file does not match its spec.
+    #[error("{}: {source}", path.display())]
+    CheckpointWeights {
+        /// The file.
+        path: PathBuf,
+        /// The mismatch.
+        #[source]
+        source: NetError,
+    },
+}
+
+impl LearnerError {
+    /// A closure wrapping a candle error with `context`, for `map_err`.
+    pub(crate) fn candle(context: &'static str) -> impl FnOnce(candle_core::Error) -> Self {
+        move |source| Self::Candle { context, source }
+    }
+}

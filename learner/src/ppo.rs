@@ -1,0 +1,303 @@
+//! [`Ppo`]: the learner's state (policy and value networks in their own `VarMap`s, Adam, the
+//! observation normalizer, the reward scaler, version and step counters) and the update.
+//!
+//! One [`Ppo::update`]:
+//!
+//! 1. merge the fragments' observations into the observation normalizer;
+//! 2. scale each fragment's rewards (per sender stream);
+//! 3. V(s) and V(s') with the value network, on observations normalized by the updated
+//!    normalizer (s' = the successor observation, the final one at an episode end);
+//! 4. GAE per fragment, then one flat batch;
+//! 5. `update_epochs` passes over a fresh shuffle, `num_minibatches` minibatches each:
+//!    [`ppo_loss`] with the recorded behaviour log-probs as the ratio's denominator, backward,
+//!    global-norm clip, Adam.
+//!
+//! The policy is trained on inputs normalized by the updated normalizer, the same one its
+//! snapshot carries, so what is trained is what actors run.
+
+use std::time::Instant;
+
+use candle_core::{Device, Tensor};
+use candle_nn::VarMap;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use trgail_proto::nets::{varmap_to_bytes, NetSpec, ObsNormalizer, PolicyNet, ValueNet};
+use trgail_proto::{Header, PolicySnapshot, RolloutFragment};
+
+use crate::adam::Adam;
+use crate::batch::{check_fragments, minibatch_ranges, permutation, Batch, BatchPrep};
+use crate::config::PpoConfig;
+use crate::error::LearnerError;
+use crate::loss::{normalize_advantages, ppo_loss, LossCoefs, LossInputs};
+use crate::reward_scale::RewardScaler;
+
+/// What one update did; losses and diagnostics are means over its minibatches.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct UpdateMetrics {
+    /// Clipped surrogate loss.
+    pub policy_loss: f64,
+    /// (Clipped) value loss, with the ½.
+    pub value_loss: f64,
+    /// Policy entropy.
+    pub entropy: f64,
+    /// Approximate KL(behaviour ‖ updated) estimate.
+    pub approx_kl: f64,
+    /// Fraction of samples whose ratio left the clip range.
+    pub clipfrac: f64,
+    /// Of the values before the update against the returns; NaN (JSON null) without variance.
+    pub explained_variance: f64,
+    /// The learning rate used.
+    pub learning_rate: f64,
+    /// Global gradient norm before clipping.
+    pub grad_norm: f64,
+    /// Transitions in the batch.
+    pub samples: usize,
+    /// Epochs run (fewer than configured when `target_kl` stopped the update).
+    pub epochs: usize,
+    /// Wall time of the update.
+    pub update_seconds: f64,
+}
+
+/// The PPO learner.
+pub struct Ppo {
+    pub(crate) cfg: PpoConfig,
+    pub(crate) spec: NetSpec,
+    pub(crate) policy_vars: VarMap,
+    pub(crate) value_vars: VarMap,
+    pub(crate) policy: PolicyNet,
+    pub(crate) value: ValueNet,
+    pub(crate) adam: Adam,
+    pub(crate) obs_norm: ObsNormalizer,
+    pub(crate) reward_scaler: RewardScaler,
+    pub(crate) version: u64,
+    pub(crate) env_steps: u64,
+}
+
+impl std::fmt::Debug for Ppo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Ppo")
+            .field("version", &self.version)
+            .field("env_steps", &self.env_steps)
+            .field("spec", &self.spec)
+            .field("adam_steps", &self.adam.step_count())
+            .finish_non_exhaustive()
+    }
+}
+
+impl Ppo {
+    /// A fresh learner: orthogonally initialised networks (seeded by `cfg.seed`), version 0.
+    /// `spec.hidden` must equal `cfg.hidden` (see [`PpoConfig::net_spec`]).
+    pub fn new(cfg: PpoConfig, spec: NetSpec) -> Result<Self, LearnerError> {
+        cfg.validate()?;
+        spec.validate()
+            .map_err(|e| LearnerError::Net(trgail_proto::nets::NetError::Spec(e)))?;
+        if spec.hidden != cfg.hidden {
+            return Err(LearnerError::Config {
+                field: "hidden",
+                reason: format!("is {:?} but the spec has {:?}", cfg.hidden, spec.hidden),
+            });
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+        let mut policy_vars = VarMap::new();
+        let mut value_vars = VarMap::new();
+        let policy = PolicyNet::init(&mut policy_vars, &spec, &mut rng)?;
+        let value = ValueNet::init(&mut value_vars, &spec, &mut rng)?;
+        let vars = [&policy_vars, &value_vars].into_iter().flat_map(|vm| {
+            let data = vm.data().lock().unwrap_or_else(|e| e.into_inner());
+            data.iter()
+                .map(|(k, v)| (k.clone(), v.clone()))
+                .collect::<Vec<_>>()
+        });
+        let adam = Adam::new(vars, cfg.adam_eps)?;
+        Ok(Self {
+            obs_norm: ObsNormalizer::new(spec.obs_dim as usize, cfg.obs_clip),
+            reward_scaler: RewardScaler::new(cfg.gamma, cfg.reward_clip),
+            cfg,
+            spec,
+            policy_vars,
+            value_vars,
+            policy,
+            value,
+            adam,
+            version: 0,
+            env_steps: 0,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &PpoConfig {
+        &self.cfg
+    }
+
+    /// The architecture.
+    pub fn spec(&self) -> &NetSpec {
+        &self.spec
+    }
+
+    /// Policy version: 0 before the first update, +1 per update.
+    pub fn version(&self) -> u64 {
+        self.version
+    }
+
+    /// Environment steps counted so far (see [`Self::add_env_steps`]).
+    pub fn env_steps(&self) -> u64 {
+        self.env_steps
+    }
+
+    /// Counts `n` more environment steps (the caller decides what counts, e.g. every received
+    /// transition, used or dropped).
+    pub fn add_env_steps(&mut self, n: u64) {
+        self.env_steps = self.env_steps.saturating_add(n);
+    }
+
+    /// The observation normalizer.
+    pub fn obs_normalizer(&self) -> &ObsNormalizer {
+        &self.obs_norm
+    }
+
+    /// The reward scaler and its state.
+    pub fn reward_scaler(&self) -> &RewardScaler {
+        &self.reward_scaler
+    }
+
+    /// The current policy as a snapshot message under `header`.
+    pub fn snapshot(&self, header: Header) -> Result<PolicySnapshot, LearnerError> {
+        Ok(PolicySnapshot {
+            header,
+            version: self.version,
+            spec: self.spec.clone(),
+            weights: varmap_to_bytes(&self.policy_vars)?,
+            obs_norm: self.obs_norm.state().clone(),
+            env_steps: self.env_steps,
+        })
+    }
+
+    /// One PPO update on `fragments` (see the module doc); `rewards[i]` is fragment i's
+    /// composed reward, [steps * n_envs]; `progress` (0..=1) of the run sets the annealed
+    /// learning rate. Bumps the version. On a shape error nothing changes.
+    pub fn update(
+        &mut self,
+        fragments: &[RolloutFragment],
+        rewards: &[Vec<f32>],
+        progress: f64,
+    ) -> Result<UpdateMetrics, LearnerError> {
+        let start = Instant::now();
+        let n = check_fragments(fragments, rewards, &self.spec)?;
+        let mut obs_norm = self.obs_norm.clone();
+        for f in fragments {
+            obs_norm.update(&f.obs);
+        }
+        let mut scaler = self.reward_scaler.clone();
+        let prep = BatchPrep {
+            value: &self.value,
+            spec: &self.spec,
+            cfg: &self.cfg,
+            obs_norm: &obs_norm,
+        };
+        let batch = prep.build(fragments, rewards, n, &mut scaler)?;
+        let lr = self.cfg.learning_rate_at(progress);
+        let mut metrics = self.optimize(&batch, lr)?;
+        metrics.explained_variance = batch.explained_variance;
+        self.obs_norm = obs_norm;
+        self.reward_scaler = scaler;
+        self.version += 1;
+        metrics.update_seconds = start.elapsed().as_secs_f64();
+        Ok(metrics)
+    }
+
+    /// Step 5: the epochs of minibatch updates.
+    fn optimize(&mut self, b: &Batch, lr: f64) -> Result<UpdateMetrics, LearnerError> {
+        let n = b.advantages.len();
+        let ctx = LearnerError::candle;
+        let coefs = LossCoefs::from(&self.cfg);
+        let ranges = minibatch_ranges(n, self.cfg.num_minibatches);
+        // One shuffle stream per version: a resumed run shuffles as an uninterrupted one.
+        let mut rng = ChaCha8Rng::seed_from_u64(self.cfg.seed);
+        rng.set_stream(self.version);
+        let mut sums = [0.0f64; 6];
+        let (mut steps, mut epochs) = (0usize, 0usize);
+        for epoch in 0..self.cfg.update_epochs {
+            let perm = permutation(n, &mut rng);
+            let mut adv: Vec<f32> = perm.iter().map(|&i| b.advantages[i as usize]).collect();
+            if self.cfg.norm_adv {
+                for r in &ranges {
+                    normalize_advantages(&mut adv[r.clone()]);
+                }
+            }
+            let idx =
+                Tensor::from_vec(perm, n, &Device::Cpu).map_err(ctx("building the shuffle"))?;
+            let shuffled = |t: &Tensor| t.index_select(&idx, 0).map_err(ctx("shuffling the batch"));
+            let (obs, act, logp) = (shuffled(&b.obs)?, shuffled(&b.actions)?, shuffled(&b.logp)?);
+            let (values, returns) = (shuffled(&b.values)?, shuffled(&b.returns)?);
+            let adv =
+                Tensor::from_vec(adv, n, &Device::Cpu).map_err(ctx("building the advantages"))?;
+            let mut epoch_kl = 0.0f64;
+            for (mb, r) in ranges.iter().enumerate() {
+                let cut = |t: &Tensor| t.narrow(0, r.start, r.len());
+                let step = || -> candle_core::Result<_> {
+                    let (obs, act) = (cut(&obs)?, cut(&act)?);
+                    let new_logp = self.policy.log_prob(&obs, &act)?;
+                    let new_values = self.value.forward(&obs)?;
+                    let entropy = self.policy.entropy()?;
+                    let inputs = LossInputs {
+                        new_logp: &new_logp,
+                        old_logp: &cut(&logp)?,
+                        advantages: &cut(&adv)?,
+                        new_values: &new_values,
+                        old_values: &cut(&values)?,
+                        returns: &cut(&returns)?,
+                        entropy: &entropy,
+                    };
+                    let parts = ppo_loss(&inputs, &coefs)?;
+                    let grads = parts.total.backward()?;
+                    Ok((parts, grads))
+                };
+                let (parts, grads) = step().map_err(ctx("computing a minibatch loss"))?;
+                let nonfinite = |what| LearnerError::NonFinite {
+                    what,
+                    epoch,
+                    minibatch: mb,
+                };
+                if !(parts.pg.is_finite() && parts.v.is_finite()) {
+                    return Err(nonfinite("loss"));
+                }
+                let norm = match self.adam.step(&grads, lr, self.cfg.max_grad_norm) {
+                    Err(LearnerError::NonFinite { what, .. }) => return Err(nonfinite(what)),
+                    other => other?,
+                };
+                for (s, x) in sums.iter_mut().zip([
+                    parts.pg,
+                    parts.v,
+                    parts.entropy,
+                    parts.approx_kl,
+                    parts.clipfrac,
+                ]) {
+                    *s += f64::from(x);
+                }
+                sums[5] += norm;
+                epoch_kl += f64::from(parts.approx_kl);
+                steps += 1;
+            }
+            epochs += 1;
+            let kl = epoch_kl / ranges.len().max(1) as f64;
+            if self.cfg.target_kl.is_some_and(|target| kl > target) {
+                break;
+            }
+        }
+        let mean = |s: f64| s / steps.max(1) as f64;
+        Ok(UpdateMetrics {
+            policy_loss: mean(sums[0]),
+            value_loss: mean(sums[1]),
+            entropy: mean(sums[2]),
+            approx_kl: mean(sums[3]),
+            clipfrac: mean(sums[4]),
+            explained_variance: f64::NAN,
+            learning_rate: lr,
+            grad_norm: mean(sums[5]),
+            samples: n,
+            epochs,
+            update_seconds: 0.0,
+        })
+    }
+}

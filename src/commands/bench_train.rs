@@ -1,0 +1,131 @@
+//! `trgail bench train`: PPO end to end over zenoh against its own no-learning limit.
+//!
+//! Two measurements in the same run:
+//! - **end to end**: the embedded training (learner + actors, each with its
+//!   own zenoh session on loopback) for `--seconds`; `env_steps_per_s` counts
+//!   the env steps the learner consumed;
+//! - **pure env**: the same actors (same envs, threads and policy inference
+//!   with the initial snapshot), stepping for `--seconds` with no learning
+//!   and no transport.
+//!
+//! The JSON also shows where the time went: the learner's update seconds and
+//! the actors' inference / env stepping / publishing / waiting seconds.
+
+use super::print_json;
+use super::train::train_embedded;
+use crate::cli::BenchTrainArgs;
+use crate::config::TrainConfig;
+use serde_json::json;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use trgail_actor::rollout::{BatchPolicy, SnapshotPolicy};
+use trgail_actor::{env_seed, TaskModel, VecEnv, ACT_DIM, OBS_DIM};
+use trgail_learner::Ppo;
+use trgail_proto::nets::{InferencePolicy, NetSpec};
+use trgail_proto::Header;
+
+/// Runs both measurements and prints them.
+pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
+    let cfg = TrainConfig {
+        task: args.task.name().into(),
+        steps: u64::MAX / 2,
+        actors: args.actors,
+        envs_per_actor: args.envs_per_actor,
+        fragment_steps: args.fragment_steps,
+        max_policy_lag: args.max_policy_lag,
+        checkpoint_every: 0,
+        eval_episodes: 1,
+        ..TrainConfig::default()
+    };
+    cfg.validate()?;
+    let tmp;
+    let run_dir = match &args.run_dir {
+        Some(d) => d.clone(),
+        None => {
+            tmp = std::env::temp_dir().join(format!("trgail-bench-train-{}", std::process::id()));
+            tmp.clone()
+        }
+    };
+    let pure = pure_env_steps_per_s(&cfg, args.seconds)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let timer = {
+        let (stop, secs) = (stop.clone(), args.seconds);
+        std::thread::spawn(move || {
+            std::thread::sleep(Duration::from_secs_f64(secs));
+            stop.store(true, Ordering::Relaxed);
+        })
+    };
+    let summary = train_embedded(&cfg, &run_dir, None, false, stop)?;
+    let _ = timer.join();
+    let e2e = summary["env_steps_per_s"].as_f64().unwrap_or(0.0);
+    let update_s = update_seconds(&run_dir.join("metrics.csv"));
+    let wall = summary["wall_s"].as_f64().unwrap_or(0.0);
+    let v = json!({
+        "task": args.task.name(),
+        "actors": args.actors,
+        "envs_per_actor": args.envs_per_actor,
+        "fragment_steps": args.fragment_steps,
+        "max_policy_lag": args.max_policy_lag,
+        "seconds": args.seconds,
+        "env_steps_per_s": e2e,
+        "pure_env_steps_per_s": pure,
+        "ratio": e2e / pure,
+        "env_steps": summary["env_steps"],
+        "updates": summary["updates"],
+        "profile": {
+            "learner_wall_s": wall,
+            "learner_update_s": update_s,
+            "learner_update_share": update_s / wall.max(1e-9),
+            "actors": summary["actors"],
+        },
+    });
+    if args.json {
+        return print_json(&v);
+    }
+    println!("{}", serde_json::to_string_pretty(&v)?);
+    Ok(())
+}
+
+/// Sum of the learner's update seconds (the `update_s` column of metrics.csv).
+fn update_seconds(csv: &std::path::Path) -> f64 {
+    let Ok(text) = std::fs::read_to_string(csv) else { return f64::NAN };
+    let mut lines = text.lines();
+    let Some(header) = lines.next() else { return f64::NAN };
+    let Some(col) = header.split(',').position(|h| h == "update_s") else { return f64::NAN };
+    lines.filter_map(|l| l.split(',').nth(col)?.parse::<f64>().ok()).sum()
+}
+
+/// The actors' envs with policy inference only: `cfg.actors` threads, `seconds` long.
+fn pure_env_steps_per_s(cfg: &TrainConfig, seconds: f64) -> anyhow::Result<f64> {
+    let tm = TaskModel::load(cfg.task.parse()?, None)?;
+    let spec = NetSpec { obs_dim: OBS_DIM as u32, act_dim: ACT_DIM as u32, ..NetSpec::default() };
+    let snap = Ppo::new(cfg.ppo.clone(), spec)?.snapshot(Header::new("bench", "bench", 0))?;
+    let steps = Arc::new(AtomicU64::new(0));
+    let start = Instant::now();
+    let results: Vec<anyhow::Result<()>> = std::thread::scope(|s| {
+        let handles: Vec<_> = (0..cfg.actors)
+            .map(|i| {
+                let (tm, snap, steps) = (tm.clone(), snap.clone(), steps.clone());
+                s.spawn(move || -> anyhow::Result<()> {
+                    let n = cfg.envs_per_actor;
+                    let mut venv = VecEnv::new(tm, n, cfg.threads_per_actor, env_seed(0, i))?;
+                    let mut policy = SnapshotPolicy::new(InferencePolicy::from_snapshot(&snap)?, false, i as u64);
+                    let mut obs = venv.reset()?.to_vec();
+                    let mut actions = vec![0.0; n * ACT_DIM];
+                    while start.elapsed().as_secs_f64() < seconds {
+                        policy.act(&obs, &mut actions)?;
+                        obs.copy_from_slice(venv.step(&actions)?.obs);
+                        steps.fetch_add(n as u64, Ordering::Relaxed);
+                    }
+                    Ok(())
+                })
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err(anyhow::anyhow!("thread panicked")))).collect()
+    });
+    for r in results {
+        r?;
+    }
+    Ok(steps.load(Ordering::Relaxed) as f64 / start.elapsed().as_secs_f64())
+}

@@ -1,0 +1,22 @@
+//! `trgail router`: a zenoh session in router mode (no separate zenohd needed).
+
+use crate::cli::RouterArgs;
+use crate::transport::Bus;
+use std::time::{Duration, Instant};
+
+/// Opens a router session and keeps it up.
+pub fn run(args: &RouterArgs) -> anyhow::Result<()> {
+    let mut z = args.zenoh.clone();
+    z.mode = "router".into();
+    if z.listen.is_empty() && z.zenoh_config.is_none() {
+        z.listen = vec!["tcp/127.0.0.1:7447".into()];
+    }
+    let bus = Bus::open(&z, "router")?;
+    eprintln!("trgail router up on {:?} (run {})", z.listen, z.run);
+    let start = Instant::now();
+    while args.seconds.is_none_or(|s| start.elapsed().as_secs_f64() < s) {
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    bus.close();
+    Ok(())
+}

@@ -1,0 +1,140 @@
+//! `trgail train`, `trgail learner`, `trgail actor`: the training roles,
+//! together in one process or each on its own.
+
+use crate::cli::{ActorArgs, LearnerArgs, TrainArgs};
+use crate::config::TrainConfig;
+use crate::run::{actor, learner::LearnerRole};
+use crate::transport::{free_port, ZenohArgs};
+use anyhow::Context;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+use trgail_actor::{env_seed, TaskModel, WorkerConfig};
+
+/// `trgail train`: the learner and `actors` actors in this process, each role
+/// with its own zenoh session, peers on a loopback port (no router).
+pub fn train(args: &TrainArgs) -> anyhow::Result<()> {
+    let mut cfg = args.settings.resolve()?;
+    if let Some(v) = args.actors {
+        cfg.actors = v;
+    }
+    if let Some(v) = args.envs_per_actor {
+        cfg.envs_per_actor = v;
+    }
+    if let Some(v) = args.threads_per_actor {
+        cfg.threads_per_actor = v;
+    }
+    cfg.validate()?;
+    let run_dir = args.run_dir.clone().unwrap_or_else(|| default_run_dir(&cfg));
+    let stop = Arc::new(AtomicBool::new(false));
+    let summary = train_embedded(&cfg, &run_dir, args.resume.as_deref(), !args.no_progress, stop)?;
+    println!("{}", serde_json::to_string_pretty(&summary)?);
+    eprintln!("run directory: {}", run_dir.display());
+    Ok(())
+}
+
+/// Runs a whole training in-process and returns summary.json's content
+/// (with the actors' time profile under `actors`). Setting `stop` ends the
+/// training early (the run is still evaluated and written).
+pub fn train_embedded(
+    cfg: &TrainConfig,
+    run_dir: &std::path::Path,
+    resume: Option<&std::path::Path>,
+    progress: bool,
+    stop: Arc<AtomicBool>,
+) -> anyhow::Result<serde_json::Value> {
+    let run = format!("train-{}", std::process::id());
+    let port = free_port()?;
+    let learner_z = ZenohArgs::loopback(&run, Some(port), None);
+    let role = LearnerRole::start(cfg, &learner_z, run_dir, resume, progress, Duration::from_secs(60))?;
+    let actors_stop = Arc::new(AtomicBool::new(false));
+    let tm = TaskModel::load(cfg.task.parse()?, cfg.model.as_deref())?;
+    let mut actors = Vec::new();
+    for i in 0..cfg.actors {
+        let id = format!("actor-{i}");
+        let zenoh = ZenohArgs::loopback(&run, None, Some(port));
+        let worker = WorkerConfig {
+            n_envs: cfg.envs_per_actor,
+            threads: cfg.threads_per_actor,
+            fragment_steps: cfg.fragment_steps,
+            seed: env_seed(cfg.seed, 1000 + i),
+            sync: cfg.max_policy_lag == 0,
+            max_fragments: None,
+        };
+        let (tm, stop) = (tm.clone(), actors_stop.clone());
+        actors.push(
+            std::thread::Builder::new()
+                .name(id.clone())
+                .spawn(move || actor::run(&id, tm, worker, &zenoh, None, stop))?,
+        );
+    }
+    let result = role.run(&stop);
+    actors_stop.store(true, Ordering::Relaxed);
+    let mut profile = Vec::new();
+    for a in actors {
+        match a.join() {
+            Ok(Ok(s)) => profile.push(serde_json::json!({
+                "fragments": s.fragments, "env_steps": s.env_steps, "episodes": s.episodes,
+                "infer_s": s.infer_s, "step_s": s.step_s, "send_s": s.send_s, "wait_s": s.wait_s,
+            })),
+            Ok(Err(e)) => tracing::warn!("actor failed: {e:#}"),
+            Err(_) => tracing::warn!("actor thread panicked"),
+        }
+    }
+    let mut summary = result?;
+    summary["actors"] = profile.into();
+    std::fs::write(run_dir.join("summary.json"), serde_json::to_string_pretty(&summary)?)?;
+    Ok(summary)
+}
+
+pub fn default_run_dir(cfg: &TrainConfig) -> PathBuf {
+    let t = SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
+    PathBuf::from("runs").join(format!("{}-{:?}-{t}", cfg.task, cfg.algo).to_lowercase())
+}
+
+/// `trgail learner`: the learner role alone.
+pub fn learner(args: &LearnerArgs) -> anyhow::Result<()> {
+    let cfg = args.settings.resolve()?;
+    let run_dir = args.run_dir.clone().unwrap_or_else(|| default_run_dir(&cfg));
+    let role = LearnerRole::start(
+        &cfg,
+        &args.zenoh,
+        &run_dir,
+        args.resume.as_deref(),
+        false,
+        Duration::from_secs_f64(args.idle_timeout),
+    )?;
+    let stop = AtomicBool::new(false);
+    let summary = role.run(&stop)?;
+    println!("{}", serde_json::to_string_pretty(&summary)?);
+    Ok(())
+}
+
+/// `trgail actor`: one actor role alone.
+pub fn actor(args: &ActorArgs) -> anyhow::Result<()> {
+    let tm = super::load_task(&args.task)?;
+    let worker = WorkerConfig {
+        n_envs: args.envs,
+        threads: args.threads,
+        fragment_steps: args.fragment_steps,
+        seed: args.seed,
+        sync: args.max_policy_lag == 0,
+        max_fragments: args.max_fragments,
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    let stats = actor::run(
+        &args.id,
+        tm,
+        worker,
+        &args.zenoh,
+        Some(Duration::from_secs_f64(args.learner_timeout)),
+        stop,
+    )
+    .with_context(|| format!("actor {}", args.id))?;
+    println!(
+        "{}",
+        serde_json::json!({ "fragments": stats.fragments, "env_steps": stats.env_steps, "episodes": stats.episodes, "bad_snapshots": stats.bad_snapshots })
+    );
+    Ok(())
+}

@@ -1,0 +1,153 @@
+//! The learner role: PPO over zenoh, plus what a run leaves on disk
+//! (config.toml, checkpoints/, metrics.csv, summary.json, curve.svg).
+
+use super::evaluate::{evaluate, EvalResult};
+use super::monitor::Monitor;
+use super::plot::write_curve;
+use crate::config::TrainConfig;
+use crate::policy_file;
+use crate::transport::{Bus, LearnerLink, ZenohArgs};
+use anyhow::Context;
+use serde_json::json;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::Duration;
+use trgail_actor::{Task, TaskModel, ACT_DIM, OBS_DIM};
+use trgail_learner::{LearnerService, Ppo, ServiceConfig};
+use trgail_proto::nets::NetSpec;
+use trgail_proto::{decode, PolicySnapshot};
+
+/// A started learner: session open, subscriptions declared, ready to run.
+pub struct LearnerRole {
+    cfg: TrainConfig,
+    run_dir: PathBuf,
+    tm: Arc<TaskModel>,
+    bus: Arc<Bus>,
+    service: LearnerService,
+    link: LearnerLink,
+    monitor: Arc<Mutex<Monitor>>,
+}
+
+impl LearnerRole {
+    /// Opens the learner's session and prepares the run directory.
+    pub fn start(
+        cfg: &TrainConfig,
+        zenoh: &ZenohArgs,
+        run_dir: &Path,
+        resume: Option<&Path>,
+        progress: bool,
+        idle_timeout: Duration,
+    ) -> anyhow::Result<LearnerRole> {
+        cfg.validate()?;
+        let task: Task = cfg.task.parse()?;
+        let tm = TaskModel::load(task, cfg.model.as_deref())
+            .with_context(|| format!("cannot load the {task} model"))?;
+        std::fs::create_dir_all(run_dir.join("checkpoints"))
+            .with_context(|| format!("cannot create run directory {}", run_dir.display()))?;
+        std::fs::write(run_dir.join("config.toml"), cfg.to_toml()?)
+            .with_context(|| format!("write {}/config.toml", run_dir.display()))?;
+        let ppo = match resume {
+            Some(dir) => {
+                let (ppo, _) = Ppo::load_checkpoint(dir).with_context(|| format!("cannot resume from {}", dir.display()))?;
+                tracing::info!(version = ppo.version(), env_steps = ppo.env_steps(), "resumed from {}", dir.display());
+                ppo
+            }
+            None => {
+                let spec = NetSpec {
+                    obs_dim: OBS_DIM as u32,
+                    act_dim: ACT_DIM as u32,
+                    hidden: cfg.ppo.hidden.clone(),
+                    ..NetSpec::default()
+                };
+                let mut ppo_cfg = cfg.ppo.clone();
+                ppo_cfg.seed = cfg.seed;
+                Ppo::new(ppo_cfg, spec)?
+            }
+        };
+        let service = LearnerService::new(
+            ppo,
+            ServiceConfig {
+                steps_per_update: cfg.samples_per_update(),
+                total_steps: cfg.steps,
+                max_policy_lag: cfg.max_policy_lag,
+                reward: cfg.reward,
+                checkpoint_every: cfg.checkpoint_every,
+                checkpoint_dir: Some(run_dir.join("checkpoints")),
+                idle_timeout,
+            },
+        );
+        let bus = Arc::new(Bus::open(zenoh, "learner")?);
+        let monitor = Arc::new(Mutex::new(Monitor::new(&bus, run_dir, cfg.steps, progress)?));
+        let hook_monitor = monitor.clone();
+        let link = LearnerLink::new(
+            bus.clone(),
+            Box::new(move |r, bytes| {
+                hook_monitor.lock().unwrap_or_else(PoisonError::into_inner).on_report(r, bytes)
+            }),
+        )?;
+        Ok(LearnerRole {
+            cfg: cfg.clone(),
+            run_dir: run_dir.to_path_buf(),
+            tm,
+            bus,
+            service,
+            link,
+            monitor,
+        })
+    }
+
+    /// Trains until the step budget is used (or `stop`), then evaluates the
+    /// final and best policies and writes the run's files. Returns summary.json's content.
+    pub fn run(mut self, stop: &AtomicBool) -> anyhow::Result<serde_json::Value> {
+        let summary = self.service.run(&mut self.link, stop)?;
+        let monitor = self.monitor.lock().unwrap_or_else(PoisonError::into_inner);
+        monitor.finish();
+        let ckpt = self.run_dir.join("checkpoints");
+        let final_snap = self.service.ppo().snapshot(self.bus.header())?;
+        let (best_snap, best_train) = match &monitor.best {
+            Some(b) => (decode::<PolicySnapshot>(&b.snapshot)?, Some(b.score)),
+            None => (final_snap.clone(), None),
+        };
+        let cfg = &self.cfg;
+        let eval = |snap: &PolicySnapshot| -> anyhow::Result<EvalResult> {
+            evaluate(&self.tm, snap, cfg.eval_episodes.max(1), 1_000_000 + cfg.seed, false, 10, 2)
+        };
+        let final_eval = eval(&final_snap)?;
+        let best_eval = eval(&best_snap)?;
+        let extra = |e: &EvalResult| -> BTreeMap<String, String> {
+            BTreeMap::from([
+                ("task".to_string(), cfg.task.clone()),
+                ("eval".to_string(), serde_json::to_string(e).unwrap_or_default()),
+            ])
+        };
+        policy_file::save(&final_snap, &ckpt.join("final.safetensors"), &extra(&final_eval))?;
+        policy_file::save(&best_snap, &ckpt.join("best.safetensors"), &extra(&best_eval))?;
+        let title = format!("{} {:?} ({:?} reward)", cfg.task, cfg.algo, cfg.reward).to_lowercase();
+        write_curve(&self.run_dir.join("curve.svg"), &title, &monitor.points)?;
+        let out = json!({
+            "task": cfg.task,
+            "algo": cfg.algo,
+            "reward": cfg.reward,
+            "best_score": final_eval.mean_score.max(best_eval.mean_score),
+            "final_score": final_eval.mean_score,
+            "best_version": best_snap.version,
+            "best_training_score": best_train,
+            "final_eval": final_eval,
+            "best_eval": best_eval,
+            "env_steps": summary.env_steps,
+            "wall_s": summary.wall_s,
+            "env_steps_per_s": summary.env_steps as f64 / summary.wall_s.max(1e-9),
+            "version": summary.version,
+            "updates": summary.updates,
+            "episodes": monitor.episodes,
+            "stale_dropped": summary.stale_dropped,
+            "rejected": summary.rejected,
+            "idle_stop": summary.idle_stop,
+        });
+        std::fs::write(self.run_dir.join("summary.json"), serde_json::to_string_pretty(&out)?)
+            .with_context(|| format!("write {}/summary.json", self.run_dir.display()))?;
+        Ok(out)
+    }
+}

@@ -1,0 +1,203 @@
+//! `Bus`: one role's zenoh session on the run's key prefix, with typed
+//! publish/subscribe of trgail messages.
+
+use super::ZenohArgs;
+use anyhow::Context;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::mpsc::{channel, Receiver};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::Duration;
+use trgail_proto::{decode, encode, DecodeError, Header, Keys, Message};
+use zenoh::liveliness::LivelinessToken;
+use zenoh::pubsub::{Publisher, Subscriber};
+use zenoh::qos::CongestionControl;
+use zenoh::query::Queryable;
+use zenoh::Wait;
+
+/// What a typed subscription delivers: a valid message, or the reason the
+/// bytes on `key` were refused (bad version, shape, NaN, garbage, ...).
+#[derive(Debug)]
+pub enum Incoming<M> {
+    /// A decoded, validated message.
+    Message(M),
+    /// Bytes that failed to decode or validate.
+    Rejected {
+        /// The key expression they arrived on (names the sender).
+        key: String,
+        /// Why they were refused.
+        error: DecodeError,
+    },
+}
+
+/// The latest encoded message of a key, served to late joiners by a queryable.
+pub type LatestSlot = Arc<Mutex<Option<Arc<Vec<u8>>>>>;
+
+/// One role's session.
+pub struct Bus {
+    session: zenoh::Session,
+    keys: Keys,
+    sender: String,
+    seq: AtomicU64,
+}
+
+impl Bus {
+    /// Opens a session with `args`, as role instance `sender` (e.g. `actor-0`).
+    pub fn open(args: &ZenohArgs, sender: &str) -> anyhow::Result<Bus> {
+        let keys = Keys::new(&args.run).with_context(|| format!("invalid --run {:?}", args.run))?;
+        trgail_proto::validate_segment("sender", sender)?;
+        let session = zenoh::open(args.config()?)
+            .wait()
+            .map_err(|e| anyhow::anyhow!("cannot open a zenoh session: {e}"))?;
+        Ok(Bus {
+            session,
+            keys,
+            sender: sender.to_string(),
+            seq: AtomicU64::new(0),
+        })
+    }
+
+    /// The run's key builder.
+    pub fn keys(&self) -> &Keys {
+        &self.keys
+    }
+
+    /// This role instance's name.
+    pub fn sender(&self) -> &str {
+        &self.sender
+    }
+
+    /// A fresh header: this run, this sender, the next sequence number, now.
+    pub fn header(&self) -> Header {
+        Header::new(self.keys.run(), self.sender.clone(), self.seq.fetch_add(1, Ordering::Relaxed))
+    }
+
+    /// A reliable publisher on `key`: congestion control Block, so large
+    /// messages are never dropped (zenoh's default Drop loses them under load).
+    pub fn publisher(&self, key: &str) -> anyhow::Result<Publisher<'static>> {
+        self.session
+            .declare_publisher(key.to_string())
+            .congestion_control(CongestionControl::Block)
+            .wait()
+            .map_err(|e| anyhow::anyhow!("cannot declare a publisher on {key}: {e}"))
+    }
+
+    /// Encodes (validating) and publishes `msg`; returns the bytes sent.
+    pub fn put<M: Message>(&self, publisher: &Publisher<'_>, msg: &M) -> anyhow::Result<Arc<Vec<u8>>> {
+        let bytes = Arc::new(encode(msg).with_context(|| format!("encode {}", M::NAME))?);
+        publisher
+            .put(bytes.as_ref().clone())
+            .wait()
+            .map_err(|e| anyhow::anyhow!("publish {} on {}: {e}", M::NAME, publisher.key_expr()))?;
+        Ok(bytes)
+    }
+
+    /// Publishes raw bytes on `key` once (for tools and tests).
+    pub fn put_raw(&self, key: &str, bytes: Vec<u8>) -> anyhow::Result<()> {
+        self.session
+            .put(key.to_string(), bytes)
+            .congestion_control(CongestionControl::Block)
+            .wait()
+            .map_err(|e| anyhow::anyhow!("publish on {key}: {e}"))
+    }
+
+    /// Subscribes to `key` (may contain wildcards), decoding every sample as `M`.
+    /// Keep the returned subscriber alive for as long as messages are wanted.
+    pub fn subscribe<M: Message + Send + 'static>(
+        &self,
+        key: &str,
+    ) -> anyhow::Result<(Subscriber<()>, Receiver<Incoming<M>>)> {
+        let (tx, rx) = channel();
+        let sub = self
+            .session
+            .declare_subscriber(key.to_string())
+            .callback(move |sample| {
+                let bytes = sample.payload().to_bytes();
+                let item = match decode::<M>(&bytes) {
+                    Ok(m) => Incoming::Message(m),
+                    Err(error) => Incoming::Rejected {
+                        key: sample.key_expr().to_string(),
+                        error,
+                    },
+                };
+                let _ = tx.send(item);
+            })
+            .wait()
+            .map_err(|e| anyhow::anyhow!("cannot subscribe to {key}: {e}"))?;
+        Ok((sub, rx))
+    }
+
+    /// Answers queries on `key` with the bytes in `slot` (if any): late
+    /// joiners fetch the current snapshot at once instead of waiting for the next.
+    pub fn serve_latest(&self, key: &str, slot: LatestSlot) -> anyhow::Result<Queryable<()>> {
+        let reply_key = key.to_string();
+        self.session
+            .declare_queryable(key.to_string())
+            .callback(move |query| {
+                let latest = slot.lock().unwrap_or_else(PoisonError::into_inner).clone();
+                if let Some(bytes) = latest {
+                    if let Err(e) = query.reply(reply_key.clone(), bytes.as_ref().clone()).wait() {
+                        tracing::debug!("reply on {reply_key} failed: {e}");
+                    }
+                }
+            })
+            .wait()
+            .map_err(|e| anyhow::anyhow!("cannot declare a queryable on {key}: {e}"))
+    }
+
+    /// Asks the queryable on `key` for its latest message; `None` if nobody
+    /// answered within `timeout`.
+    pub fn fetch_latest<M: Message>(&self, key: &str, timeout: Duration) -> Option<Result<M, DecodeError>> {
+        let replies = self.session.get(key.to_string()).timeout(timeout).wait().ok()?;
+        while let Ok(reply) = replies.recv() {
+            if let Ok(sample) = reply.result() {
+                return Some(decode::<M>(&sample.payload().to_bytes()));
+            }
+        }
+        None
+    }
+
+    /// Declares this role instance alive under `alive/<role>/<id>` until dropped.
+    pub fn alive_token(&self, role: &str) -> anyhow::Result<LivelinessToken> {
+        let key = self.keys.alive(role, &self.sender)?;
+        self.session
+            .liveliness()
+            .declare_token(key.clone())
+            .wait()
+            .map_err(|e| anyhow::anyhow!("cannot declare liveliness {key}: {e}"))
+    }
+
+    /// Watches the liveliness of every instance of `role`: the channel gets
+    /// `(instance, alive)` for those present now and for every later change.
+    pub fn watch_alive(&self, role: &str) -> anyhow::Result<(Subscriber<()>, Receiver<(String, bool)>)> {
+        let key = self.keys.alive_role(role)?;
+        let (tx, rx) = channel();
+        let sub = self
+            .session
+            .liveliness()
+            .declare_subscriber(key.clone())
+            .history(true)
+            .callback(move |sample| {
+                let k = sample.key_expr().to_string();
+                let id = k.rsplit('/').next().unwrap_or_default().to_string();
+                let alive = sample.kind() == zenoh::sample::SampleKind::Put;
+                let _ = tx.send((id, alive));
+            })
+            .wait()
+            .map_err(|e| anyhow::anyhow!("cannot watch liveliness {key}: {e}"))?;
+        Ok((sub, rx))
+    }
+
+    /// Publishes a JSON value (metrics) on `key`, best effort.
+    pub fn put_json(&self, key: &str, value: &serde_json::Value) {
+        if let Err(e) = self.session.put(key.to_string(), value.to_string()).wait() {
+            tracing::debug!("metrics on {key}: {e}");
+        }
+    }
+
+    /// Closes the session, flushing what is queued.
+    pub fn close(self) {
+        if let Err(e) = self.session.close().wait() {
+            tracing::debug!("closing zenoh session: {e}");
+        }
+    }
+}

@@ -1,0 +1,15 @@
+//! zenoh wiring shared by every role: session configuration from the
+//! command line ([`ZenohArgs`]) and a [`Bus`] that publishes and subscribes
+//! trgail messages on the run's key prefix.
+//!
+//! Roles never see zenoh types beyond this module: the actor loop gets a
+//! policy source and a rollout sink, the learner loop an I/O object, and both
+//! are implemented here over a `Bus`.
+
+mod args;
+mod bus;
+mod roles;
+
+pub use args::{free_port, ZenohArgs};
+pub use bus::{Bus, Incoming, LatestSlot};
+pub use roles::{actor_links, LearnerLink, PolicyInbox, ReportHook, RolloutOutbox};
