@@ -95,6 +95,15 @@ impl TrainConfig {
         }
     }
 
+    /// Fragments an actor may produce from one policy version before it waits
+    /// for a newer one: the fragments one update takes from each actor, times
+    /// (max_policy_lag + 1). Anything beyond would arrive too old and be dropped.
+    pub fn fragments_per_version(&self) -> u64 {
+        let per_round = (self.actors * self.envs_per_actor * self.fragment_steps).max(1);
+        let k = self.samples_per_update().div_ceil(per_round) as u64;
+        k.max(1) * (self.max_policy_lag + 1)
+    }
+
     /// Checks ranges that the types do not.
     pub fn validate(&self) -> anyhow::Result<()> {
         let task: trgail_actor::Task = self.task.parse()?;

@@ -42,9 +42,11 @@ pub struct WorkerConfig {
     pub fragment_steps: usize,
     /// Seed of the envs and of action sampling.
     pub seed: u64,
-    /// Synchronous mode (max policy lag 0): after each fragment, wait for a
-    /// snapshot newer than the one that produced it.
-    pub sync: bool,
+    /// Backpressure: after this many fragments from one policy version, wait
+    /// for a newer snapshot instead of producing data the learner would drop
+    /// as too old. 1 = synchronous (the paper's setting, max policy lag 0
+    /// with one fragment per actor per update); `None` = never wait.
+    pub fragments_per_version: Option<u64>,
     /// Stop after this many fragments (None: until stopped).
     pub max_fragments: Option<u64>,
 }
@@ -124,6 +126,7 @@ impl RolloutWorker {
             return Ok(self.stats.clone());
         };
         self.stats.wait_s += t.elapsed().as_secs_f64();
+        let mut same_version = 0u64;
         while !stop.load(Ordering::Relaxed) {
             let fragment = self.collect(&policy, sink)?;
             let version = fragment.policy_version;
@@ -134,14 +137,17 @@ impl RolloutWorker {
             if self.cfg.max_fragments.is_some_and(|m| self.stats.fragments >= m) {
                 break;
             }
+            same_version += 1;
             let t = Instant::now();
-            let newer = if self.cfg.sync {
-                self.wait_policy(source, stop, Some(version))
-            } else {
-                self.poll_policy(source)
+            let newer = match self.cfg.fragments_per_version {
+                Some(limit) if same_version >= limit => self.wait_policy(source, stop, Some(version)),
+                _ => self.poll_policy(source),
             };
             self.stats.wait_s += t.elapsed().as_secs_f64();
             if let Some(p) = newer {
+                if p.version() > policy.version() {
+                    same_version = 0;
+                }
                 policy = p;
             }
         }

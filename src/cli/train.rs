@@ -165,9 +165,13 @@ pub struct ActorArgs {
     /// Seed of the environments and of action sampling.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// 0 = synchronous: wait for a newer policy after each fragment; >0: keep going.
-    #[arg(long, default_value_t = 1)]
-    pub max_policy_lag: u64,
+    /// Backpressure: fragments from one policy version before waiting for a
+    /// newer one. Set it to (fragments the learner takes from this actor per
+    /// update) × (the learner's --max-policy-lag + 1) to avoid producing
+    /// fragments the learner drops as too old; 1 = synchronous. 0 = never
+    /// wait (the learner drops what is too old).
+    #[arg(long, default_value_t = 0)]
+    pub fragments_per_version: u64,
     /// Stop after this many fragments (default: run until the learner goes away).
     #[arg(long)]
     pub max_fragments: Option<u64>,

@@ -22,6 +22,12 @@ struct Track {
 pub fn record(args: &ExpertRecordArgs) -> anyhow::Result<()> {
     let tm = load_task(&args.task)?;
     let snap = load_policy(&args.policy)?;
+    // The expert's own score: its 100-episode evaluation if the policy file carries one.
+    let evaluated = crate::policy_file::load(&args.policy, Header::new("demos", "expert", 0))
+        .ok()
+        .and_then(|(_, extra)| extra.get("eval").cloned())
+        .and_then(|e| serde_json::from_str::<serde_json::Value>(&e).ok())
+        .and_then(|e| e["mean_score"].as_f64());
     let mut policy = SnapshotPolicy::new(InferencePolicy::from_snapshot(&snap)?, true, args.seed);
     let n = args.episodes.clamp(1, 16);
     let mut venv = VecEnv::new(tm.clone(), n, 2.min(n), args.seed)?;
@@ -48,6 +54,7 @@ pub fn record(args: &ExpertRecordArgs) -> anyhow::Result<()> {
     }
     done.truncate(args.episodes);
     let mean = done.iter().map(|(s, _)| *s as f64).sum::<f64>() / done.len() as f64;
+    let expert_score = evaluated.unwrap_or(mean);
     let batches: Vec<ExpertBatch> = done
         .into_iter()
         .enumerate()
@@ -63,7 +70,7 @@ pub fn record(args: &ExpertRecordArgs) -> anyhow::Result<()> {
             dense_reward: t.dense_reward,
             episode_starts: vec![0],
             episode_scores: vec![score],
-            expert_score: mean as f32,
+            expert_score: expert_score as f32,
         })
         .collect();
     demos::write(&args.out, run, &batches)?;
@@ -74,6 +81,7 @@ pub fn record(args: &ExpertRecordArgs) -> anyhow::Result<()> {
             "task": tm.task.name(),
             "trajectories": batches.len(),
             "mean_score": mean,
+            "expert_score": expert_score,
             "scores": batches.iter().map(|b| b.episode_scores[0]).collect::<Vec<_>>(),
         })
     );

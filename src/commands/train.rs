@@ -59,7 +59,7 @@ pub fn train_embedded(
             threads: cfg.threads_per_actor,
             fragment_steps: cfg.fragment_steps,
             seed: env_seed(cfg.seed, 1000 + i),
-            sync: cfg.max_policy_lag == 0,
+            fragments_per_version: Some(cfg.fragments_per_version()),
             max_fragments: None,
         };
         let (tm, stop) = (tm.clone(), actors_stop.clone());
@@ -119,7 +119,10 @@ pub fn actor(args: &ActorArgs) -> anyhow::Result<()> {
         threads: args.threads,
         fragment_steps: args.fragment_steps,
         seed: args.seed,
-        sync: args.max_policy_lag == 0,
+        fragments_per_version: match args.fragments_per_version {
+            0 => None,
+            n => Some(n),
+        },
         max_fragments: args.max_fragments,
     };
     let stop = Arc::new(AtomicBool::new(false));

@@ -1,0 +1,74 @@
+//! The shipped experts and demonstrations: `trgail eval` scores an expert,
+//! `trgail expert record` writes demos that read back, and bad policy or
+//! demo files give clear errors.
+
+mod common;
+
+use std::path::Path;
+use std::process::Command;
+
+fn trgail(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_trgail")).args(args).output().unwrap()
+}
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn shipped_pusher_expert_scores_and_its_demos_read_back() {
+    let expert = root().join("data/experts/pusher.safetensors");
+    let out = trgail(&["eval", "--policy", expert.to_str().unwrap(), "--task", "pusher", "--episodes", "20", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for k in ["mean_score", "std_score", "success_rate", "mean_return"] {
+        assert!(v[k].is_number(), "{k} missing: {v}");
+    }
+    assert!(v["mean_score"].as_f64().unwrap() >= 65.0, "{v}");
+    let demos = trgail::demos::read(&root().join("data/demos/pusher.mcap")).unwrap();
+    assert_eq!(demos.len(), 15);
+    for d in &demos {
+        assert_eq!((d.task.as_str(), d.steps, d.obs_dim, d.act_dim), ("pusher", 100, 23, 7));
+        assert_eq!(d.episode_scores[0] as f32, d.task_reward.iter().sum::<f32>());
+        assert!(d.expert_score >= 65.0);
+    }
+}
+
+#[test]
+fn expert_record_writes_readable_demos() {
+    let dir = common::temp_dir("record");
+    let out_path = dir.join("d.mcap");
+    let expert = root().join("data/experts/pusher.safetensors");
+    let out = trgail(&[
+        "expert", "record", "--policy", expert.to_str().unwrap(), "--task", "pusher", "--episodes", "3",
+        "--out", out_path.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let demos = trgail::demos::read(&out_path).unwrap();
+    assert_eq!(demos.len(), 3);
+    // Deterministic: recording again with the same seed gives the same trajectories.
+    let again = dir.join("e.mcap");
+    trgail(&["expert", "record", "--policy", expert.to_str().unwrap(), "--task", "pusher", "--episodes", "3", "--out", again.to_str().unwrap()]);
+    let b = trgail::demos::read(&again).unwrap();
+    for (x, y) in demos.iter().zip(&b) {
+        assert_eq!((&x.obs, &x.action), (&y.obs, &y.action));
+    }
+}
+
+#[test]
+fn bad_policy_and_demo_files_give_clear_errors() {
+    let dir = common::temp_dir("badfiles");
+    let junk = dir.join("junk.safetensors");
+    std::fs::write(&junk, b"not safetensors").unwrap();
+    for (path, needle) in [(junk.to_str().unwrap(), "junk.safetensors"), ("/no/such/policy.safetensors", "/no/such/policy.safetensors")] {
+        let out = trgail(&["eval", "--policy", path, "--task", "pusher", "--episodes", "1"]);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.starts_with("error:") && err.contains(needle), "{err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    assert!(trgail::demos::read(&junk).is_err());
+    let empty = dir.join("empty.mcap");
+    trgail::demos::write(&empty, "x", &[]).unwrap();
+    let e = trgail::demos::read(&empty).unwrap_err().to_string();
+    assert!(e.contains("no expert demonstrations"), "{e}");
+}
