@@ -63,7 +63,7 @@ impl Default for TrainConfig {
             actors: 2,
             envs_per_actor: 8,
             threads_per_actor: 1,
-            fragment_steps: 128,
+            fragment_steps: 256,
             steps_per_update: 0,
             max_policy_lag: 1,
             checkpoint_every: 10,
@@ -78,7 +78,12 @@ impl TrainConfig {
     /// Reads a TOML file; unknown keys are errors.
     pub fn from_file(path: &Path) -> anyhow::Result<TrainConfig> {
         let text = std::fs::read_to_string(path).with_context(|| format!("cannot read config {}", path.display()))?;
-        toml::from_str(&text).with_context(|| format!("invalid config {}", path.display()))
+        toml::from_str(&text).map_err(|e| {
+            // toml's Display spans several lines; keep the error on one.
+            let line = e.span().map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+            let at = line.map(|l| format!(" line {l}:")).unwrap_or_default();
+            anyhow::anyhow!("invalid config {}:{at} {}", path.display(), e.message().trim())
+        })
     }
 
     /// The TOML text of this config.

@@ -110,3 +110,35 @@ fn bad_inputs_give_one_clear_line() {
     let not_xml = temp_file("weights.xml", "\u{0}\u{1}binary junk");
     assert_clean_error(&["env", "info", "--task", "striker", "--model", &not_xml], "weights.xml");
 }
+
+#[test]
+fn train_config_file_reruns_and_bad_configs_are_refused() {
+    let dir = std::env::temp_dir().join(format!("trgail-cli-cfg-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let a = dir.join("a");
+    let args = ["train", "--task", "striker", "--steps", "512", "--actors", "1", "--envs-per-actor", "2"];
+    let out = trgail(&[&args[..], &["--fragment-steps", "64", "--eval-episodes", "1", "--no-progress", "--run-dir", a.to_str().unwrap()]].concat());
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let cfg_a = a.join("config.toml");
+    let text = std::fs::read_to_string(&cfg_a).unwrap();
+    assert!(text.contains("task = \"striker\"") && text.contains("[ppo]"), "{text}");
+    // Re-run from the file; a flag overrides one value, the rest is kept.
+    let b = dir.join("b");
+    let out = trgail(&["train", "--config", cfg_a.to_str().unwrap(), "--seed", "3", "--no-progress", "--run-dir", b.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text_b = std::fs::read_to_string(b.join("config.toml")).unwrap();
+    assert_eq!(text_b.replace("seed = 3", "seed = 0"), text);
+    for f in ["summary.json", "metrics.csv", "curve.svg", "checkpoints/final.safetensors"] {
+        assert!(b.join(f).exists(), "{f}");
+    }
+    let summary: Value = serde_json::from_slice(&std::fs::read(b.join("summary.json")).unwrap()).unwrap();
+    for k in ["best_score", "final_score", "env_steps", "wall_s", "env_steps_per_s"] {
+        assert!(summary[k].is_number(), "{k}: {summary}");
+    }
+    let bad = temp_file("bad.toml", "task = \"pusher\"\nlearning_rat = 3\n");
+    assert_clean_error(&["train", "--config", &bad], "learning_rat");
+    assert_clean_error(&["train", "--config", "/no/such/config.toml"], "/no/such/config.toml");
+    let bad_task = temp_file("badtask.toml", "task = \"walker\"\n");
+    assert_clean_error(&["train", "--config", &bad_task, "--no-progress"], "unknown task");
+    assert_clean_error(&["train", "--steps", "0", "--no-progress"], "steps");
+}

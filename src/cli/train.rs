@@ -30,7 +30,7 @@ pub struct TrainOverrides {
     /// Env steps to consume in total [default: 1000000].
     #[arg(long)]
     pub steps: Option<u64>,
-    /// Steps per rollout fragment, per env [default: 128].
+    /// Steps per rollout fragment, per env [default: 256].
     #[arg(long)]
     pub fragment_steps: Option<usize>,
     /// Samples per PPO update; 0 = one fragment per actor [default: 0].

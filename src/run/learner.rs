@@ -41,6 +41,11 @@ impl LearnerRole {
         idle_timeout: Duration,
     ) -> anyhow::Result<LearnerRole> {
         cfg.validate()?;
+        // One seed for the run: the network init and minibatch shuffles follow it too.
+        let cfg = &TrainConfig {
+            ppo: trgail_learner::PpoConfig { seed: cfg.seed, ..cfg.ppo.clone() },
+            ..cfg.clone()
+        };
         let task: Task = cfg.task.parse()?;
         let tm = TaskModel::load(task, cfg.model.as_deref())
             .with_context(|| format!("cannot load the {task} model"))?;
@@ -61,9 +66,7 @@ impl LearnerRole {
                     hidden: cfg.ppo.hidden.clone(),
                     ..NetSpec::default()
                 };
-                let mut ppo_cfg = cfg.ppo.clone();
-                ppo_cfg.seed = cfg.seed;
-                Ppo::new(ppo_cfg, spec)?
+                Ppo::new(cfg.ppo.clone(), spec)?
             }
         };
         let service = LearnerService::new(
