@@ -64,7 +64,7 @@ impl<T> Mailbox<T> {
                 return None;
             }
             spins = spins.wrapping_add(1);
-            if spins % 64 != 0 || start.elapsed() < SPIN {
+            if !spins.is_multiple_of(64) || start.elapsed() < SPIN {
                 std::hint::spin_loop();
             } else {
                 // A put/close between the checks above and this park unparks

@@ -16,6 +16,8 @@ pub trait BatchPolicy {
 }
 
 /// Policies that need no network: for smoke tests, baselines and benchmarks.
+// One value per rollout: the RNG's inline size costs nothing worth a box.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
 pub enum ScriptedPolicy {
     /// All torques zero.

@@ -1,5 +1,6 @@
 //! The three tasks on real MuJoCo: dimensions and ranges (TASKS.md §2),
 //! task achievement (§8/§10), Striker's fixed goal, Thrower's basket.
+#![allow(clippy::approx_constant)] // joint ranges are TASKS.md numbers, not π/6
 
 use trgail_actor::mujoco::ObjKind;
 use trgail_actor::tasks::ARM_JOINTS;

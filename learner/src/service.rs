@@ -24,6 +24,8 @@ pub enum RewardKind {
 }
 
 /// What arrives at the learner.
+// A fragment moves once per arrival; boxing it would add an allocation for nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug)]
 pub enum Incoming {
     /// A decoded, validated fragment.
@@ -187,7 +189,7 @@ impl LearnerService {
                 samples = 0;
                 self.publish(io)?;
                 io.report(&report);
-                if self.cfg.checkpoint_every > 0 && updates % self.cfg.checkpoint_every == 0 {
+                if self.cfg.checkpoint_every > 0 && updates.is_multiple_of(self.cfg.checkpoint_every) {
                     self.checkpoint()?;
                 }
             }

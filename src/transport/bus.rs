@@ -29,6 +29,9 @@ pub enum Incoming<M> {
     },
 }
 
+/// Liveliness changes of a role: `(instance, alive)`.
+pub type AliveEvents = Receiver<(String, bool)>;
+
 /// The latest encoded message of a key, served to late joiners by a queryable.
 pub type LatestSlot = Arc<Mutex<Option<Arc<Vec<u8>>>>>;
 
@@ -168,7 +171,7 @@ impl Bus {
 
     /// Watches the liveliness of every instance of `role`: the channel gets
     /// `(instance, alive)` for those present now and for every later change.
-    pub fn watch_alive(&self, role: &str) -> anyhow::Result<(Subscriber<()>, Receiver<(String, bool)>)> {
+    pub fn watch_alive(&self, role: &str) -> anyhow::Result<(Subscriber<()>, AliveEvents)> {
         let key = self.keys.alive_role(role)?;
         let (tx, rx) = channel();
         let sub = self
