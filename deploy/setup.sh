@@ -12,6 +12,9 @@ as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
 missing=()
 [ -f /usr/include/mujoco/mujoco.h ] || missing+=(libmujoco-dev)
 command -v cc >/dev/null 2>&1 || missing+=(build-essential)
+if [ "$mode" = test ] && ! command -v ip >/dev/null 2>&1; then
+  missing+=(iproute2)  # network namespaces for the multi-host test
+fi
 if [ "$mode" = test ] && ! python3 -m pip --version >/dev/null 2>&1; then
   missing+=(python3-pip)
 fi
