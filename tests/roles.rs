@@ -58,6 +58,8 @@ fn learner_and_actor_processes_train_over_zenoh() {
     // One update per 512 samples: every update published a snapshot the actor used.
     assert!(s["version"].as_u64().unwrap() >= 6, "{s}");
     assert!(s["final_score"].is_number() && s["best_score"].is_number());
+    // The learner saw the actor's liveliness token.
+    assert_eq!(s["actors_seen"], serde_json::json!(["a1"]), "{s}");
     let stats: serde_json::Value = serde_json::from_slice(&aout.stdout).unwrap();
     assert!(stats["fragments"].as_u64().unwrap() >= 24, "{stats}");
     assert_eq!(stats["bad_snapshots"], 0);

@@ -28,6 +28,37 @@ pub struct LearnerRole {
     service: LearnerService,
     link: LearnerLink,
     monitor: Arc<Mutex<Monitor>>,
+    actors: ActorWatch,
+}
+
+/// Logs actors joining and leaving (their liveliness tokens) and counts them.
+struct ActorWatch {
+    _sub: zenoh::pubsub::Subscriber<()>,
+    seen: Arc<Mutex<std::collections::BTreeSet<String>>>,
+}
+
+impl ActorWatch {
+    fn new(bus: &Bus) -> anyhow::Result<ActorWatch> {
+        let (sub, rx) = bus.watch_alive("actor")?;
+        let seen = Arc::new(Mutex::new(std::collections::BTreeSet::new()));
+        let set = seen.clone();
+        std::thread::Builder::new().name("actor-watch".into()).spawn(move || {
+            // Ends when the subscription (and with it the sender) is dropped.
+            for (id, alive) in rx {
+                if alive {
+                    set.lock().unwrap_or_else(PoisonError::into_inner).insert(id.clone());
+                    tracing::info!(actor = %id, "actor joined");
+                } else {
+                    tracing::warn!(actor = %id, "actor left (liveliness lost); training goes on with the others");
+                }
+            }
+        })?;
+        Ok(ActorWatch { _sub: sub, seen })
+    }
+
+    fn seen(&self) -> Vec<String> {
+        self.seen.lock().unwrap_or_else(PoisonError::into_inner).iter().cloned().collect()
+    }
 }
 
 impl LearnerRole {
@@ -82,6 +113,7 @@ impl LearnerRole {
             },
         );
         let bus = Arc::new(Bus::open(zenoh, "learner")?);
+        let actors = ActorWatch::new(&bus)?;
         let monitor = Arc::new(Mutex::new(Monitor::new(&bus, run_dir, cfg.steps, progress)?));
         let hook_monitor = monitor.clone();
         let link = LearnerLink::new(
@@ -98,6 +130,7 @@ impl LearnerRole {
             service,
             link,
             monitor,
+            actors,
         })
     }
 
@@ -148,6 +181,7 @@ impl LearnerRole {
             "stale_dropped": summary.stale_dropped,
             "rejected": summary.rejected,
             "idle_stop": summary.idle_stop,
+            "actors_seen": self.actors.seen(),
         });
         std::fs::write(self.run_dir.join("summary.json"), serde_json::to_string_pretty(&out)?)
             .with_context(|| format!("write {}/summary.json", self.run_dir.display()))?;
