@@ -100,13 +100,13 @@ impl TrainConfig {
         }
     }
 
-    /// Fragments an actor may produce from one policy version before it waits
-    /// for a newer one: the fragments one update takes from each actor, times
-    /// (max_policy_lag + 1). Anything beyond would arrive too old and be dropped.
-    pub fn fragments_per_version(&self) -> u64 {
+    /// The actors' backpressure: each update takes `per_version` fragments
+    /// from every actor, and an actor may run `per_version × (max_policy_lag
+    /// + 1)` fragments ahead; more would arrive too old and be dropped.
+    pub fn credits(&self) -> trgail_actor::Credits {
         let per_round = (self.actors * self.envs_per_actor * self.fragment_steps).max(1);
-        let k = self.samples_per_update().div_ceil(per_round) as u64;
-        k.max(1) * (self.max_policy_lag + 1)
+        let k = (self.samples_per_update().div_ceil(per_round) as u64).max(1);
+        trgail_actor::Credits { per_version: k, lead: k * (self.max_policy_lag + 1) }
     }
 
     /// Checks ranges that the types do not.

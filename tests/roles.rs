@@ -152,7 +152,7 @@ fn bad_fragments_are_rejected_and_counted_while_training_goes_on() {
     }
     // A good actor trains alongside.
     let tm = trgail_actor::TaskModel::load(trgail_actor::Task::Pusher, None).unwrap();
-    let worker = trgail_actor::WorkerConfig { n_envs: 4, threads: 1, fragment_steps: 64, seed: 1, fragments_per_version: None, max_fragments: None };
+    let worker = trgail_actor::WorkerConfig { n_envs: 4, threads: 1, fragment_steps: 64, seed: 1, backpressure: None, max_fragments: None };
     let actor_stop = Arc::new(AtomicBool::new(false));
     let actor = {
         let s = actor_stop.clone();

@@ -22,4 +22,4 @@ pub use env::{ArmEnv, Positions, StepOutcome};
 pub use error::EnvError;
 pub use tasks::{Task, TaskModel, ACT_DIM, EPISODE_STEPS, FRAME_SKIP, OBS_DIM};
 pub use vec_env::{env_seed, EpisodeEnd, VecEnv, VecStep};
-pub use worker::{PolicySource, RolloutSink, RolloutWorker, WorkerConfig, WorkerError, WorkerStats};
+pub use worker::{Credits, PolicySource, RolloutSink, RolloutWorker, WorkerConfig, WorkerError, WorkerStats};

@@ -42,13 +42,34 @@ pub struct WorkerConfig {
     pub fragment_steps: usize,
     /// Seed of the envs and of action sampling.
     pub seed: u64,
-    /// Backpressure: after this many fragments from one policy version, wait
-    /// for a newer snapshot instead of producing data the learner would drop
-    /// as too old. 1 = synchronous (the paper's setting, max policy lag 0
-    /// with one fragment per actor per update); `None` = never wait.
-    pub fragments_per_version: Option<u64>,
+    /// Backpressure as credits: the worker may have produced at most
+    /// `per_version × (versions seen since its first) + lead` fragments, and
+    /// otherwise waits for a newer snapshot — so it runs at most `lead`
+    /// fragments ahead of what the learner consumed instead of making data the
+    /// learner would drop as too old. `per_version` = fragments one update
+    /// takes from this actor; `lead` = per_version × (max policy lag + 1).
+    /// `Credits { per_version: 1, lead: 1 }` is synchronous. `None` = never wait.
+    pub backpressure: Option<Credits>,
     /// Stop after this many fragments (None: until stopped).
     pub max_fragments: Option<u64>,
+}
+
+/// The credit rule of [`WorkerConfig::backpressure`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Credits {
+    /// Fragments the learner takes from this actor per update (per version).
+    pub per_version: u64,
+    /// Fragments the actor may run ahead of the learner.
+    pub lead: u64,
+}
+
+impl Credits {
+    /// Whether `produced` fragments may be followed by another, given the
+    /// first and the newest policy versions this worker has seen.
+    pub fn allows(&self, produced: u64, first_version: u64, newest_version: u64) -> bool {
+        let granted = self.per_version * newest_version.saturating_sub(first_version) + self.lead;
+        produced < granted
+    }
 }
 
 /// Errors that stop the worker.
@@ -126,7 +147,7 @@ impl RolloutWorker {
             return Ok(self.stats.clone());
         };
         self.stats.wait_s += t.elapsed().as_secs_f64();
-        let mut same_version = 0u64;
+        let first_version = policy.version();
         while !stop.load(Ordering::Relaxed) {
             let fragment = self.collect(&policy, sink)?;
             let version = fragment.policy_version;
@@ -137,19 +158,20 @@ impl RolloutWorker {
             if self.cfg.max_fragments.is_some_and(|m| self.stats.fragments >= m) {
                 break;
             }
-            same_version += 1;
             let t = Instant::now();
-            let newer = match self.cfg.fragments_per_version {
-                Some(limit) if same_version >= limit => self.wait_policy(source, stop, Some(version)),
-                _ => self.poll_policy(source),
-            };
-            self.stats.wait_s += t.elapsed().as_secs_f64();
-            if let Some(p) = newer {
-                if p.version() > policy.version() {
-                    same_version = 0;
-                }
+            if let Some(p) = self.poll_policy(source) {
                 policy = p;
             }
+            if let Some(c) = self.cfg.backpressure {
+                while !c.allows(self.stats.fragments, first_version, policy.version()) {
+                    match self.wait_policy(source, stop, Some(policy.version())) {
+                        Some(p) => policy = p,
+                        None => break, // stopped
+                    }
+                }
+            }
+            self.stats.wait_s += t.elapsed().as_secs_f64();
+            let _ = version;
         }
         Ok(self.stats.clone())
     }

@@ -107,8 +107,10 @@ pub struct UpdateReport {
 pub struct ServiceSummary {
     /// Final policy version.
     pub version: u64,
-    /// Env steps consumed.
+    /// Env steps consumed (including those of a resumed checkpoint).
     pub env_steps: u64,
+    /// Env steps consumed by this run (excluding those before a resume).
+    pub run_env_steps: u64,
     /// Updates run by this process.
     pub updates: u64,
     /// Wall time.
@@ -198,6 +200,7 @@ impl LearnerService {
         Ok(ServiceSummary {
             version: self.ppo.version(),
             env_steps: self.ppo.env_steps(),
+            run_env_steps: self.ppo.env_steps() - steps_at_start,
             updates,
             wall_s: start.elapsed().as_secs_f64(),
             rejected: self.rejected.clone(),

@@ -165,13 +165,15 @@ pub struct ActorArgs {
     /// Seed of the environments and of action sampling.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Backpressure: fragments from one policy version before waiting for a
-    /// newer one. Set it to (fragments the learner takes from this actor per
-    /// update) × (the learner's --max-policy-lag + 1) to avoid producing
-    /// fragments the learner drops as too old; 1 = synchronous. 0 = never
-    /// wait (the learner drops what is too old).
+    /// Backpressure: the fragments the learner takes from this actor per
+    /// update. The actor then runs at most that × (--max-policy-lag + 1)
+    /// fragments ahead of the learner instead of producing fragments it would
+    /// drop as too old. 0 = no backpressure (the learner drops what is too old).
     #[arg(long, default_value_t = 0)]
     pub fragments_per_version: u64,
+    /// The learner's --max-policy-lag, for the backpressure above (0 = synchronous).
+    #[arg(long, default_value_t = 1)]
+    pub max_policy_lag: u64,
     /// Stop after this many fragments (default: run until the learner goes away).
     #[arg(long)]
     pub max_fragments: Option<u64>,

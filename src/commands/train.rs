@@ -59,7 +59,7 @@ pub fn train_embedded(
             threads: cfg.threads_per_actor,
             fragment_steps: cfg.fragment_steps,
             seed: env_seed(cfg.seed, 1000 + i),
-            fragments_per_version: Some(cfg.fragments_per_version()),
+            backpressure: Some(cfg.credits()),
             max_fragments: None,
         };
         let (tm, stop) = (tm.clone(), actors_stop.clone());
@@ -119,9 +119,9 @@ pub fn actor(args: &ActorArgs) -> anyhow::Result<()> {
         threads: args.threads,
         fragment_steps: args.fragment_steps,
         seed: args.seed,
-        fragments_per_version: match args.fragments_per_version {
+        backpressure: match args.fragments_per_version {
             0 => None,
-            n => Some(n),
+            n => Some(trgail_actor::Credits { per_version: n, lead: n * (args.max_policy_lag + 1) }),
         },
         max_fragments: args.max_fragments,
     };
