@@ -115,8 +115,8 @@ pub struct BenchTrainArgs {
     /// Environments per actor.
     #[arg(long, default_value_t = 8)]
     pub envs_per_actor: usize,
-    /// Steps per fragment, per env.
-    #[arg(long, default_value_t = 128)]
+    /// Steps per fragment, per env (train's default).
+    #[arg(long, default_value_t = 256)]
     pub fragment_steps: usize,
     /// Max policy lag (0 = synchronous).
     #[arg(long, default_value_t = 1)]
