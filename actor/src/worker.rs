@@ -272,3 +272,118 @@ impl RolloutWorker {
         Ok(f)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Task;
+    use trgail_proto::nets::{random_policy_weights, NetSpec, ObsNormState};
+
+    fn snapshot(version: u64) -> PolicySnapshot {
+        let spec = NetSpec { obs_dim: OBS_DIM as u32, act_dim: ACT_DIM as u32, ..NetSpec::default() };
+        let mut rng = ChaCha8Rng::seed_from_u64(version);
+        PolicySnapshot {
+            header: Header::new("t", "learner", version),
+            version,
+            weights: random_policy_weights(&spec, &mut rng),
+            obs_norm: ObsNormState::new(OBS_DIM, 10.0),
+            spec,
+            env_steps: 0,
+        }
+    }
+
+    /// Hands out the queued snapshots, one per poll.
+    struct Queue {
+        snaps: Vec<PolicySnapshot>,
+        released: usize,
+    }
+
+    impl PolicySource for Queue {
+        fn poll(&mut self) -> Option<PolicySnapshot> {
+            (self.released < self.snaps.len()).then(|| {
+                self.released += 1;
+                self.snaps[self.released - 1].clone()
+            })
+        }
+    }
+
+    #[derive(Default)]
+    struct Collect {
+        fragments: Vec<RolloutFragment>,
+        episodes: Vec<EpisodeSummary>,
+        seq: u64,
+    }
+
+    impl RolloutSink for Collect {
+        fn header(&mut self) -> Header {
+            self.seq += 1;
+            Header::new("t", "actor-0", self.seq)
+        }
+        fn fragment(&mut self, f: RolloutFragment) -> Result<(), String> {
+            trgail_proto::encode(&f).map_err(|e| e.to_string())?;
+            self.fragments.push(f);
+            Ok(())
+        }
+        fn episode(&mut self, e: EpisodeSummary) -> Result<(), String> {
+            self.episodes.push(e);
+            Ok(())
+        }
+    }
+
+    fn worker(backpressure: Option<Credits>, max: u64) -> RolloutWorker {
+        let tm = TaskModel::load(Task::Pusher, None).unwrap();
+        let cfg = WorkerConfig { n_envs: 3, threads: 1, fragment_steps: 50, seed: 4, backpressure, max_fragments: Some(max) };
+        RolloutWorker::new(tm, cfg).unwrap()
+    }
+
+    #[test]
+    fn credits_bound_the_lead() {
+        let c = Credits { per_version: 2, lead: 4 };
+        assert!(c.allows(3, 5, 5));
+        assert!(!c.allows(4, 5, 5));
+        assert!(c.allows(5, 5, 6)); // one new version: 2 more credits
+        assert!(!c.allows(6, 5, 6));
+        let sync = Credits { per_version: 1, lead: 1 };
+        assert!(sync.allows(0, 0, 0) && !sync.allows(1, 0, 0) && sync.allows(1, 0, 1));
+    }
+
+    #[test]
+    fn worker_emits_valid_fragments_and_episodes() {
+        let mut w = worker(None, 4);
+        let mut src = Queue { snaps: vec![snapshot(0)], released: 0 };
+        let mut sink = Collect::default();
+        let stats = w.run(&mut src, &mut sink, &AtomicBool::new(false)).unwrap();
+        assert_eq!(stats.fragments, 4);
+        assert_eq!(stats.env_steps, 4 * 50 * 3);
+        // 200 steps per env: two whole episodes each, every one with its final observation.
+        assert_eq!(sink.episodes.len(), 6);
+        let done: usize = sink.fragments.iter().map(|f| f.final_obs_index.len()).sum();
+        assert_eq!(done, 6);
+        assert!(sink.fragments.iter().all(|f| f.policy_version == 0 && f.transitions() == 150));
+        // Fragments chain: the next fragment starts where the last one's next_obs left off.
+        assert_eq!(sink.fragments[0].next_obs, sink.fragments[1].obs[..3 * OBS_DIM].to_vec());
+    }
+
+    #[test]
+    fn synchronous_worker_waits_for_each_new_version() {
+        let mut w = worker(Some(Credits { per_version: 1, lead: 1 }), 3);
+        let mut src = Queue { snaps: (0..3).map(snapshot).collect(), released: 0 };
+        let mut sink = Collect::default();
+        w.run(&mut src, &mut sink, &AtomicBool::new(false)).unwrap();
+        let versions: Vec<u64> = sink.fragments.iter().map(|f| f.policy_version).collect();
+        assert_eq!(versions, vec![0, 1, 2]);
+        // Without a newer snapshot a synchronous worker produces nothing more: it stops when told.
+        let mut w = worker(Some(Credits { per_version: 1, lead: 1 }), 5);
+        let mut src = Queue { snaps: vec![snapshot(0)], released: 0 };
+        let stop = std::sync::Arc::new(AtomicBool::new(false));
+        let s2 = stop.clone();
+        let t = std::thread::spawn(move || {
+            std::thread::sleep(Duration::from_millis(300));
+            s2.store(true, Ordering::Relaxed);
+        });
+        let mut sink = Collect::default();
+        let stats = w.run(&mut src, &mut sink, &stop).unwrap();
+        t.join().unwrap();
+        assert_eq!(stats.fragments, 1);
+    }
+}
