@@ -13,10 +13,7 @@ use std::io::BufWriter;
 use std::path::Path;
 use trgail_proto::{decode, encode, ExpertBatch, Message, PROTOCOL_VERSION};
 
-/// Message encoding of trgail channels.
-pub fn message_encoding() -> String {
-    format!("trgail/{PROTOCOL_VERSION}")
-}
+use crate::logfmt::{message_encoding, schema_name, FIELDS_ENCODING};
 
 /// The field description stored in the schema record.
 fn schema_json() -> String {
@@ -42,7 +39,7 @@ pub fn write(path: &Path, run: &str, batches: &[ExpertBatch]) -> anyhow::Result<
     }
     let file = std::fs::File::create(path).with_context(|| format!("create {}", path.display()))?;
     let mut w = mcap::Writer::new(BufWriter::new(file))?;
-    let schema = w.add_schema(&format!("trgail.{}", ExpertBatch::NAME), "trgail-fields", schema_json().as_bytes())?;
+    let schema = w.add_schema(&schema_name(ExpertBatch::NAME), FIELDS_ENCODING, schema_json().as_bytes())?;
     let topic = trgail_proto::Keys::new(run)?.expert();
     let channel = w.add_channel(schema, &topic, &message_encoding(), &BTreeMap::new())?;
     for (i, b) in batches.iter().enumerate() {
@@ -71,7 +68,7 @@ pub fn read(path: &Path) -> anyhow::Result<Vec<ExpertBatch>> {
     for msg in stream {
         let msg = msg.with_context(|| format!("corrupt MCAP file {}", path.display()))?;
         let schema = msg.channel.schema.as_ref().map(|s| s.name.as_str()).unwrap_or("");
-        if schema != format!("trgail.{}", ExpertBatch::NAME) {
+        if schema != schema_name(ExpertBatch::NAME) {
             continue;
         }
         if msg.channel.message_encoding != message_encoding() {

@@ -14,6 +14,8 @@ pub mod cli;
 pub mod commands;
 pub mod config;
 pub mod demos;
+pub mod logfmt;
 pub mod policy_file;
+pub mod record;
 pub mod run;
 pub mod transport;

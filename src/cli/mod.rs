@@ -44,6 +44,52 @@ pub enum Command {
     /// Measure performance against a baseline taken in the same run.
     #[command(subcommand)]
     Bench(BenchCommand),
+    /// Record every message of a run to an MCAP log until SIGINT/SIGTERM.
+    Record(RecordArgs),
+    /// Inspect MCAP logs.
+    #[command(subcommand)]
+    Log(LogCommand),
+}
+
+/// `trgail record`
+#[derive(Debug, Args)]
+pub struct RecordArgs {
+    /// Output MCAP file.
+    #[arg(long, value_name = "FILE")]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub zenoh: crate::transport::ZenohArgs,
+    /// Stop after this many seconds (default: until SIGINT/SIGTERM).
+    #[arg(long, value_parser = parse_seconds)]
+    pub seconds: Option<f64>,
+}
+
+/// `trgail log ...`
+#[derive(Debug, Subcommand)]
+pub enum LogCommand {
+    /// Channels, message counts, time span, protocol and policy versions of a log.
+    Info(LogInfoArgs),
+}
+
+/// `trgail log info`
+#[derive(Debug, Args)]
+pub struct LogInfoArgs {
+    /// The MCAP file.
+    pub file: PathBuf,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `trgail bench record`
+#[derive(Debug, Args)]
+pub struct BenchRecordArgs {
+    /// Seconds of writing through the log writer.
+    #[arg(long, default_value_t = 3.0, value_parser = parse_seconds)]
+    pub seconds: f64,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `trgail env ...`
@@ -98,6 +144,8 @@ pub enum BenchCommand {
     Env(BenchEnvArgs),
     /// End-to-end PPO steps/s over zenoh against the same envs + inference without learning.
     Train(BenchTrainArgs),
+    /// MCAP log writer MB/s on rollout fragments against a raw sequential write of the same bytes.
+    Record(BenchRecordArgs),
 }
 
 /// `trgail bench train`

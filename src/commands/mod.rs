@@ -1,14 +1,17 @@
 //! Subcommand implementations; each module handles one command group.
 
 mod bench_env;
+mod bench_record;
 mod bench_train;
 mod env;
 pub mod eval;
 mod expert;
+mod log_info;
+pub mod record;
 mod router;
 pub mod train;
 
-use crate::cli::{BenchCommand, Command, EnvCommand, ExpertCommand, TaskArgs};
+use crate::cli::{BenchCommand, Command, EnvCommand, ExpertCommand, LogCommand, TaskArgs};
 use anyhow::Context;
 use std::sync::Arc;
 use trgail_actor::TaskModel;
@@ -26,6 +29,9 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Eval(a) => eval::run(&a),
         Command::Expert(ExpertCommand::Record(a)) => expert::record(&a),
         Command::Router(a) => router::run(&a),
+        Command::Record(a) => record::run(&a),
+        Command::Log(LogCommand::Info(a)) => log_info::run(&a),
+        Command::Bench(BenchCommand::Record(a)) => bench_record::run(&a),
     }
 }
 

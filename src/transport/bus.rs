@@ -129,6 +129,23 @@ impl Bus {
         Ok((sub, rx))
     }
 
+    /// Subscribes to `key` (may contain wildcards) without decoding: `cb` gets
+    /// every sample's key expression, payload bytes and zenoh timestamp (ns
+    /// since the UNIX epoch, when the sample carries one). For recorders.
+    pub fn subscribe_raw<F>(&self, key: &str, cb: F) -> anyhow::Result<Subscriber<()>>
+    where
+        F: Fn(&str, Vec<u8>, Option<u64>) + Send + Sync + 'static,
+    {
+        self.session
+            .declare_subscriber(key.to_string())
+            .callback(move |sample| {
+                let ts = sample.timestamp().map(|t| t.get_time().as_nanos());
+                cb(sample.key_expr().as_str(), sample.payload().to_bytes().into_owned(), ts);
+            })
+            .wait()
+            .map_err(|e| anyhow::anyhow!("cannot subscribe to {key}: {e}"))
+    }
+
     /// Answers queries on `key` with the bytes in `slot` (if any): late
     /// joiners fetch the current snapshot at once instead of waiting for the next.
     pub fn serve_latest(&self, key: &str, slot: LatestSlot) -> anyhow::Result<Queryable<()>> {

@@ -1,0 +1,43 @@
+//! `trgail record`: writes every sample of a run to an MCAP log until
+//! SIGINT/SIGTERM (or `--seconds`), then finishes the file with its summary.
+
+use crate::cli::RecordArgs;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// Sets `stop` on the first SIGINT or SIGTERM (a small tokio runtime on its own thread).
+pub fn stop_on_signals(stop: Arc<AtomicBool>) -> anyhow::Result<()> {
+    let rt = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
+    std::thread::Builder::new().name("signals".into()).spawn(move || {
+        rt.block_on(async move {
+            #[cfg(unix)]
+            {
+                use tokio::signal::unix::{signal, SignalKind};
+                let (Ok(mut int), Ok(mut term)) = (signal(SignalKind::interrupt()), signal(SignalKind::terminate())) else {
+                    tracing::warn!("cannot install signal handlers");
+                    return;
+                };
+                tokio::select! {
+                    _ = int.recv() => {}
+                    _ = term.recv() => {}
+                }
+            }
+            #[cfg(not(unix))]
+            {
+                let _ = tokio::signal::ctrl_c().await;
+            }
+            stop.store(true, Ordering::SeqCst);
+        })
+    })?;
+    Ok(())
+}
+
+/// Runs the recorder.
+pub fn run(args: &RecordArgs) -> anyhow::Result<()> {
+    let stop = Arc::new(AtomicBool::new(false));
+    stop_on_signals(stop.clone())?;
+    eprintln!("recording trgail/{}/** to {}", args.zenoh.run, args.out.display());
+    let stats = crate::record::run(&args.zenoh, &args.out, stop, args.seconds, None)?;
+    println!("{}", serde_json::to_string(&stats.to_json())?);
+    Ok(())
+}

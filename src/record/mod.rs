@@ -1,0 +1,288 @@
+//! Recording a run to MCAP and reading it back.
+//!
+//! - [`writer::LogWriter`] files raw samples into an MCAP log ([`crate::logfmt`]).
+//! - [`reader::LogReader`] reads one back, tolerating a truncated tail.
+//! - [`run`] subscribes to everything under the run's key prefix and writes
+//!   every sample until a stop flag is set (`trgail record`).
+//! - [`info`] summarizes a log (`trgail log info`).
+
+pub mod reader;
+pub mod writer;
+
+pub use reader::{LogMessage, LogReader, OwnedLogMessage, ScanEnd};
+pub use writer::{LogWriter, WriterStats};
+
+use crate::transport::{Bus, ZenohArgs};
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{sync_channel, RecvTimeoutError};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use trgail_proto::{decode, kind, now_ns, peek_kind, PolicySnapshot, RolloutFragment};
+
+/// Longest time between two chunk flushes of the recorder.
+pub const FLUSH_EVERY: Duration = Duration::from_millis(500);
+
+/// What a recording did.
+#[derive(Debug, Clone, Default)]
+pub struct RecordStats {
+    /// The writer's counters.
+    pub writer: WriterStats,
+    /// Seconds recorded.
+    pub seconds: f64,
+}
+
+impl RecordStats {
+    /// As JSON.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "messages": self.writer.messages,
+            "mirrors": self.writer.mirrors,
+            "bytes": self.writer.bytes,
+            "channels": self.writer.channels,
+            "flushes": self.writer.flushes,
+            "seconds": self.seconds,
+        })
+    }
+}
+
+/// Records every sample under the run's key prefix (`trgail/<run>/**`) to
+/// `out` until `stop` is set (or `seconds` pass), flushing a chunk at least
+/// every [`FLUSH_EVERY`]; then finishes the file with its summary.
+/// `ready` (if given) is set once the subscriber is declared.
+pub fn run(
+    zenoh: &ZenohArgs,
+    out: &Path,
+    stop: Arc<AtomicBool>,
+    seconds: Option<f64>,
+    ready: Option<Arc<AtomicBool>>,
+) -> anyhow::Result<RecordStats> {
+    let mut writer = LogWriter::create(out)?;
+    let bus = Bus::open(zenoh, "recorder")?;
+    // Bounded: if the disk cannot keep up, zenoh's callback blocks and
+    // backpressure (congestion control Block) slows the publishers, nothing is dropped.
+    let (tx, rx) = sync_channel::<(String, Vec<u8>, u64)>(4096);
+    let sub = bus.subscribe_raw(&bus.keys().all(), move |key, bytes, _ts| {
+        let _ = tx.send((key.to_string(), bytes, now_ns()));
+    })?;
+    if let Some(r) = &ready {
+        r.store(true, Ordering::SeqCst);
+    }
+    let start = Instant::now();
+    let deadline = seconds.map(|s| start + Duration::from_secs_f64(s));
+    let mut last_flush = Instant::now();
+    let mut dirty = false;
+    let mut result = Ok(());
+    loop {
+        if stop.load(Ordering::Relaxed) || deadline.is_some_and(|d| Instant::now() >= d) {
+            break;
+        }
+        match rx.recv_timeout(Duration::from_millis(50)) {
+            Ok((key, bytes, t)) => {
+                if let Err(e) = writer.write_sample(&key, &bytes, t) {
+                    result = Err(e);
+                    break;
+                }
+                dirty = true;
+            }
+            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => break,
+        }
+        if dirty && last_flush.elapsed() >= FLUSH_EVERY {
+            if let Err(e) = writer.flush() {
+                result = Err(e);
+                break;
+            }
+            dirty = false;
+            last_flush = Instant::now();
+        }
+    }
+    drop(sub);
+    // What already arrived is written too.
+    while let Ok((key, bytes, t)) = rx.try_recv() {
+        if result.is_ok() {
+            result = writer.write_sample(&key, &bytes, t);
+        }
+    }
+    bus.close();
+    let stats = writer.finish()?;
+    result?;
+    Ok(RecordStats {
+        writer: stats,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// Per-channel counts of a log.
+#[derive(Debug, Clone, Default)]
+pub struct ChannelInfo {
+    /// Schema name.
+    pub schema: String,
+    /// Message encoding.
+    pub encoding: String,
+    /// Messages.
+    pub count: u64,
+    /// Messages that failed to decode.
+    pub errors: u64,
+    /// Whether the channel's type is unknown to this build (skipped).
+    pub unknown: bool,
+}
+
+/// The summary `trgail log info` prints.
+#[derive(Debug, Clone, Default)]
+pub struct LogInfo {
+    /// By topic.
+    pub channels: BTreeMap<String, ChannelInfo>,
+    /// Messages read.
+    pub messages: u64,
+    /// First and last log time (ns).
+    pub start_ns: Option<u64>,
+    /// Last log time.
+    pub end_ns: Option<u64>,
+    /// Protocol versions of the trgail messages.
+    pub protocol_versions: BTreeSet<u16>,
+    /// Policy versions: snapshots' `version` and fragments' `policy_version`.
+    pub policy_versions: BTreeSet<u64>,
+    /// Messages that failed to decode.
+    pub errors: u64,
+    /// One line per problem (capped).
+    pub warnings: Vec<String>,
+    /// The file has no proper end.
+    pub truncated: bool,
+    /// Why reading stopped early.
+    pub read_error: Option<String>,
+    /// File size.
+    pub bytes: u64,
+}
+
+const MAX_WARNINGS: usize = 20;
+
+impl LogInfo {
+    fn warn(&mut self, w: String) {
+        if self.warnings.len() < MAX_WARNINGS {
+            self.warnings.push(w);
+        }
+    }
+
+    /// As JSON.
+    pub fn to_json(&self) -> serde_json::Value {
+        let channels: Vec<_> = self
+            .channels
+            .iter()
+            .map(|(t, c)| {
+                serde_json::json!({
+                    "topic": t, "schema": c.schema, "encoding": c.encoding, "count": c.count,
+                    "errors": c.errors, "unknown": c.unknown,
+                })
+            })
+            .collect();
+        let span = match (self.start_ns, self.end_ns) {
+            (Some(a), Some(b)) => serde_json::json!((b - a) as f64 / 1e9),
+            _ => serde_json::Value::Null,
+        };
+        serde_json::json!({
+            "channels": channels,
+            "messages": self.messages,
+            "start_ns": self.start_ns,
+            "end_ns": self.end_ns,
+            "span_s": span,
+            "protocol_versions": self.protocol_versions,
+            "policy_versions": self.policy_versions,
+            "errors": self.errors,
+            "warnings": self.warnings,
+            "truncated": self.truncated,
+            "read_error": self.read_error,
+            "bytes": self.bytes,
+        })
+    }
+}
+
+/// Reads the log at `path` and summarizes it: every trgail message is
+/// checked (decoded where it carries a policy version); unknown channel
+/// types are skipped with a warning; a corrupt message is counted as an
+/// error and reading goes on.
+pub fn info(path: &Path) -> anyhow::Result<LogInfo> {
+    let reader = LogReader::open(path)?;
+    let mut li = LogInfo {
+        bytes: reader.len() as u64,
+        ..LogInfo::default()
+    };
+    let mut warned_unknown = BTreeSet::new();
+    let end = reader.scan(|m| {
+        li.messages += 1;
+        li.start_ns = Some(li.start_ns.map_or(m.log_time, |s| s.min(m.log_time)));
+        li.end_ns = Some(li.end_ns.map_or(m.log_time, |s| s.max(m.log_time)));
+        let problem = check_message(&m, &mut li);
+        let ch = li.channels.entry(m.topic.to_string()).or_insert_with(|| ChannelInfo {
+            schema: m.schema.to_string(),
+            encoding: m.encoding.to_string(),
+            ..ChannelInfo::default()
+        });
+        ch.count += 1;
+        match problem {
+            Check::Ok => {}
+            Check::Unknown => {
+                ch.unknown = true;
+                if warned_unknown.insert(m.topic.to_string()) {
+                    li.warn(format!(
+                        "skipping channel {}: unknown type (schema {:?}, encoding {:?})",
+                        m.topic, m.schema, m.encoding
+                    ));
+                }
+            }
+            Check::Error(e) => {
+                ch.errors += 1;
+                li.errors += 1;
+                li.warn(format!("bad message on {} at {}: {e}", m.topic, m.log_time));
+            }
+        }
+    });
+    li.truncated = end.truncated;
+    li.read_error = end.error;
+    Ok(li)
+}
+
+enum Check {
+    Ok,
+    Unknown,
+    Error(String),
+}
+
+fn check_message(m: &LogMessage<'_>, li: &mut LogInfo) -> Check {
+    if let Some(v) = m.encoding.strip_prefix("trgail/") {
+        let Ok(channel_version) = v.parse::<u16>() else {
+            return Check::Unknown;
+        };
+        let (version, k) = match peek_kind(m.data) {
+            Ok(p) => p,
+            Err(e) => return Check::Error(e.to_string()),
+        };
+        if version != channel_version {
+            return Check::Error(format!("protocol version {version} on a trgail/{channel_version} channel"));
+        }
+        li.protocol_versions.insert(version);
+        let r = match k {
+            kind::POLICY_SNAPSHOT => decode::<PolicySnapshot>(m.data).map(|s| Some(s.version)),
+            kind::ROLLOUT_FRAGMENT => decode::<RolloutFragment>(m.data).map(|f| Some(f.policy_version)),
+            kind::EPISODE_SUMMARY => decode::<trgail_proto::EpisodeSummary>(m.data).map(|_| None),
+            kind::EXPERT_BATCH => decode::<trgail_proto::ExpertBatch>(m.data).map(|_| None),
+            _ => return Check::Unknown,
+        };
+        match r {
+            Ok(Some(pv)) => {
+                li.policy_versions.insert(pv);
+                Check::Ok
+            }
+            Ok(None) => Check::Ok,
+            Err(e) => Check::Error(e.to_string()),
+        }
+    } else if m.encoding == writer::JSON {
+        match serde_json::from_slice::<serde_json::Value>(m.data) {
+            Ok(_) => Check::Ok,
+            Err(e) => Check::Error(format!("invalid JSON: {e}")),
+        }
+    } else {
+        Check::Unknown
+    }
+}
