@@ -48,6 +48,8 @@ pub struct TrainConfig {
     pub eval_episodes: usize,
     /// Base seed (envs, actions, network init).
     pub seed: u64,
+    /// Record all traffic of the run to `D/log.mcap` (for replay and re-scoring).
+    pub record: bool,
     /// PPO hyperparameters.
     pub ppo: PpoConfig,
 }
@@ -69,6 +71,7 @@ impl Default for TrainConfig {
             checkpoint_every: 10,
             eval_episodes: 100,
             seed: 0,
+            record: true,
             ppo: PpoConfig::default(),
         }
     }

@@ -46,6 +46,12 @@ pub enum Command {
     Bench(BenchCommand),
     /// Record every message of a run to an MCAP log until SIGINT/SIGTERM.
     Record(RecordArgs),
+    /// Re-score every policy snapshot in an MCAP log (deterministic, fixed seeds).
+    Rescore(RescoreArgs),
+    /// Re-publish an MCAP log onto zenoh with its original timing (scaled).
+    Replay(ReplayArgs),
+    /// Export the transitions of an MCAP log as JSON lines or numpy .npz.
+    Export(ExportArgs),
     /// Inspect MCAP logs.
     #[command(subcommand)]
     Log(LogCommand),
@@ -109,6 +115,74 @@ pub struct RouterArgs {
     /// Stop after this many seconds (default: run until killed).
     #[arg(long, value_parser = parse_seconds)]
     pub seconds: Option<f64>,
+}
+
+/// `trgail rescore`
+#[derive(Debug, Args)]
+pub struct RescoreArgs {
+    /// The MCAP log (e.g. D/log.mcap of a training run).
+    pub file: PathBuf,
+    /// Task [default: read from config.toml beside the log].
+    #[arg(long, value_parser = parse_task)]
+    pub task: Option<Task>,
+    /// Episodes per snapshot.
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub episodes: u32,
+    /// Evaluate every N-th snapshot (the last one always).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    pub every: u32,
+    /// Seed of the evaluation resets (the same for every snapshot).
+    #[arg(long, default_value_t = 1_000_000)]
+    pub seed: u64,
+    /// Write the score-against-env-steps curve here (SVG).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Print JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `trgail replay`
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// The MCAP log.
+    pub file: PathBuf,
+    #[command(flatten)]
+    pub zenoh: crate::transport::ZenohArgs,
+    /// Time scale: 1 = original timing, 2 = twice as fast, 0 = as fast as possible.
+    #[arg(long, default_value_t = 1.0)]
+    pub speed: f64,
+    /// Only topics matching this glob (`*` within a segment, `**` across), e.g. 'trgail/*/rollout/**'.
+    #[arg(long, default_value = "**")]
+    pub topics: String,
+    /// Publish under this run id instead of the recorded one (keys trgail/<run>/...).
+    #[arg(long = "as-run", value_name = "ID")]
+    pub as_run: Option<String>,
+}
+
+/// Output formats of `trgail export`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ExportFormat {
+    /// One JSON object per transition.
+    Jsonl,
+    /// A numpy .npz archive of arrays.
+    Npz,
+}
+
+/// `trgail export`
+#[derive(Debug, Args)]
+pub struct ExportArgs {
+    /// The MCAP log (a training log or a demonstrations file).
+    pub file: PathBuf,
+    /// Output format.
+    #[arg(long, value_enum)]
+    pub format: ExportFormat,
+    /// Only topics matching this glob, e.g. 'trgail/*/rollout/**' or 'trgail/*/expert'.
+    #[arg(long, default_value = "**")]
+    pub topics: String,
+    /// Output file.
+    #[arg(long, value_name = "PATH")]
+    pub out: PathBuf,
 }
 
 /// `trgail expert ...`

@@ -123,6 +123,9 @@ pub struct TrainArgs {
     /// No progress bar (log lines instead).
     #[arg(long)]
     pub no_progress: bool,
+    /// Do not record the run's traffic to D/log.mcap.
+    #[arg(long)]
+    pub no_record: bool,
 }
 
 /// `trgail learner`

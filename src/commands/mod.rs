@@ -9,6 +9,9 @@ mod expert;
 mod log_info;
 pub mod record;
 mod router;
+mod rescore;
+mod replay;
+mod export;
 pub mod train;
 
 use crate::cli::{BenchCommand, Command, EnvCommand, ExpertCommand, LogCommand, TaskArgs};
@@ -29,6 +32,9 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Eval(a) => eval::run(&a),
         Command::Expert(ExpertCommand::Record(a)) => expert::record(&a),
         Command::Router(a) => router::run(&a),
+        Command::Rescore(a) => rescore::run(&a),
+        Command::Replay(a) => replay::run(&a),
+        Command::Export(a) => export::run(&a),
         Command::Record(a) => record::run(&a),
         Command::Log(LogCommand::Info(a)) => log_info::run(&a),
         Command::Bench(BenchCommand::Record(a)) => bench_record::run(&a),
@@ -44,8 +50,13 @@ fn load_task(args: &TaskArgs) -> anyhow::Result<Arc<TaskModel>> {
     TaskModel::load(args.task, args.model.as_deref()).context(what)
 }
 
-/// Prints a value as pretty JSON on stdout.
+/// Prints a value as pretty JSON on stdout. A closed pipe (`| head`) ends
+/// the output quietly instead of failing.
 fn print_json(v: &serde_json::Value) -> anyhow::Result<()> {
-    println!("{}", serde_json::to_string_pretty(v)?);
-    Ok(())
+    use std::io::Write;
+    let text = serde_json::to_string_pretty(v)?;
+    match writeln!(std::io::stdout().lock(), "{text}") {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
+    }
 }

@@ -25,6 +25,9 @@ pub fn train(args: &TrainArgs) -> anyhow::Result<()> {
     if let Some(v) = args.threads_per_actor {
         cfg.threads_per_actor = v;
     }
+    if args.no_record {
+        cfg.record = false;
+    }
     cfg.validate()?;
     let run_dir = args.run_dir.clone().unwrap_or_else(|| default_run_dir(&cfg));
     let stop = Arc::new(AtomicBool::new(false));
@@ -49,6 +52,11 @@ pub fn train_embedded(
     let learner_z = ZenohArgs::loopback(&run, Some(port), None);
     let role = LearnerRole::start(cfg, &learner_z, run_dir, resume, progress, Duration::from_secs(60))?;
     let actors_stop = Arc::new(AtomicBool::new(false));
+    let recorder = if cfg.record {
+        Some(start_recorder(&run, port, &run_dir.join("log.mcap"))?)
+    } else {
+        None
+    };
     let tm = TaskModel::load(cfg.task.parse()?, cfg.model.as_deref())?;
     let mut actors = Vec::new();
     for i in 0..cfg.actors {
@@ -84,8 +92,35 @@ pub fn train_embedded(
     }
     let mut summary = result?;
     summary["actors"] = profile.into();
+    if let Some((stop, handle)) = recorder {
+        stop.store(true, Ordering::Relaxed);
+        match handle.join() {
+            Ok(Ok(stats)) => summary["log"] = serde_json::json!({ "file": "log.mcap", "samples": stats.writer.messages }),
+            Ok(Err(e)) => tracing::warn!("recorder failed: {e:#}"),
+            Err(_) => tracing::warn!("recorder thread panicked"),
+        }
+    }
     std::fs::write(run_dir.join("summary.json"), serde_json::to_string_pretty(&summary)?)?;
     Ok(summary)
+}
+
+/// A recorder on the run's loopback port; returns once its subscription is declared.
+fn start_recorder(
+    run: &str,
+    port: u16,
+    out: &std::path::Path,
+) -> anyhow::Result<(Arc<AtomicBool>, std::thread::JoinHandle<anyhow::Result<crate::record::RecordStats>>)> {
+    let (stop, ready) = (Arc::new(AtomicBool::new(false)), Arc::new(AtomicBool::new(false)));
+    let zenoh = ZenohArgs::loopback(run, None, Some(port));
+    let (s, r, out) = (stop.clone(), ready.clone(), out.to_path_buf());
+    let handle = std::thread::Builder::new()
+        .name("recorder".into())
+        .spawn(move || crate::record::run(&zenoh, &out, s, None, Some(r)))?;
+    let t = std::time::Instant::now();
+    while !ready.load(Ordering::SeqCst) && !handle.is_finished() && t.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    Ok((stop, handle))
 }
 
 pub fn default_run_dir(cfg: &TrainConfig) -> PathBuf {

@@ -6,6 +6,8 @@
 //!   every sample until a stop flag is set (`trgail record`).
 //! - [`info`] summarizes a log (`trgail log info`).
 
+pub mod glob;
+pub mod npz;
 pub mod reader;
 pub mod writer;
 

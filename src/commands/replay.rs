@@ -1,0 +1,67 @@
+//! `trgail replay`: put a recorded run back onto zenoh.
+
+use crate::cli::ReplayArgs;
+use crate::record::glob::matches;
+use crate::record::LogReader;
+use crate::transport::Bus;
+use std::time::{Duration, Instant};
+
+/// Publishes the log's messages with their recorded timing scaled by `--speed`.
+pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(args.speed.is_finite() && args.speed >= 0.0, "--speed must be 0 (as fast as possible) or positive");
+    if let Some(r) = &args.as_run {
+        trgail_proto::Keys::new(r).map_err(|e| anyhow::anyhow!("invalid --as-run {r:?}: {e}"))?;
+    }
+    let reader = LogReader::open(&args.file)?;
+    let (messages, end) = reader.read_all();
+    if end.truncated {
+        eprintln!("warning: {} is truncated; replaying what it holds", args.file.display());
+    }
+    // JSON mirrors were written by the recorder, never published: leave them out.
+    let selected: Vec<_> = messages
+        .iter()
+        .filter(|m| !(m.schema_encoding == "jsonschema" && m.topic.ends_with("/json")))
+        .filter(|m| matches(&args.topics, &m.topic))
+        .collect();
+    anyhow::ensure!(!selected.is_empty(), "no message of {} matches --topics {:?}", args.file.display(), args.topics);
+    let bus = Bus::open(&args.zenoh, "replay")?;
+    // Give subscribers that connect to us a moment to declare their routes.
+    std::thread::sleep(Duration::from_millis(500));
+    let t0 = selected.iter().map(|m| m.log_time).min().unwrap_or(0);
+    let start = Instant::now();
+    for m in &selected {
+        if args.speed > 0.0 {
+            let due = Duration::from_secs_f64((m.log_time - t0) as f64 / 1e9 / args.speed);
+            if let Some(wait) = due.checked_sub(start.elapsed()) {
+                std::thread::sleep(wait);
+            }
+        }
+        bus.put_raw(&retarget(&m.topic, args.as_run.as_deref()), m.data.clone())?;
+    }
+    let secs = start.elapsed().as_secs_f64();
+    bus.close();
+    println!(
+        "{}",
+        serde_json::json!({ "published": selected.len(), "skipped": messages.len() - selected.len(), "seconds": secs })
+    );
+    Ok(())
+}
+
+/// `trgail/<old>/rest` → `trgail/<new>/rest`.
+fn retarget(topic: &str, run: Option<&str>) -> String {
+    let Some(run) = run else { return topic.to_string() };
+    let mut parts = topic.splitn(3, '/');
+    match (parts.next(), parts.next(), parts.next()) {
+        (Some(root), Some(_), Some(rest)) => format!("{root}/{run}/{rest}"),
+        _ => topic.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn retarget_swaps_the_run() {
+        assert_eq!(super::retarget("trgail/a/rollout/x", Some("b")), "trgail/b/rollout/x");
+        assert_eq!(super::retarget("trgail/a/policy", None), "trgail/a/policy");
+    }
+}

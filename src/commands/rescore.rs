@@ -1,0 +1,117 @@
+//! `trgail rescore`: evaluate every policy snapshot recorded in a log.
+
+use super::print_json;
+use crate::cli::RescoreArgs;
+use crate::config::TrainConfig;
+use crate::logfmt::schema_name;
+use crate::record::LogReader;
+use crate::run::evaluate::evaluate;
+use crate::run::plot::{write_curve, CurvePoint};
+use anyhow::Context;
+use serde_json::json;
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
+use trgail_actor::{Task, TaskModel};
+use trgail_proto::{decode, Message, PolicySnapshot};
+
+/// Reads the snapshots, evaluates the chosen ones two at a time, prints and plots.
+pub fn run(args: &RescoreArgs) -> anyhow::Result<()> {
+    let (task, model) = task_of(args)?;
+    let tm = TaskModel::load(task, model.as_deref()).with_context(|| format!("cannot load the {task} model"))?;
+    let reader = LogReader::open(&args.file)?;
+    let mut snaps: BTreeMap<u64, PolicySnapshot> = BTreeMap::new();
+    let mut bad = 0u64;
+    let end = reader.scan(|m| {
+        if m.schema == schema_name(PolicySnapshot::NAME) {
+            match decode::<PolicySnapshot>(m.data) {
+                Ok(s) => {
+                    snaps.entry(s.version).or_insert(s);
+                }
+                Err(e) => {
+                    bad += 1;
+                    tracing::warn!("skipping a bad snapshot on {}: {e}", m.topic);
+                }
+            }
+        }
+    });
+    if end.truncated {
+        eprintln!("warning: {} is truncated; re-scoring the snapshots before the cut", args.file.display());
+    }
+    anyhow::ensure!(!snaps.is_empty(), "{} holds no policy snapshots", args.file.display());
+    let all: Vec<&PolicySnapshot> = snaps.values().collect();
+    let every = args.every as usize;
+    let chosen: Vec<&PolicySnapshot> = all
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| i % every == 0 || *i == all.len() - 1)
+        .map(|(_, s)| *s)
+        .collect();
+    // Evaluate in parallel: two workers take snapshots in turn, each on one thread.
+    let results = Mutex::new(BTreeMap::new());
+    let next = AtomicUsize::new(0);
+    let errors = Mutex::new(Vec::new());
+    std::thread::scope(|s| {
+        for _ in 0..2 {
+            s.spawn(|| loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                let Some(snap) = chosen.get(i) else { break };
+                let envs = (args.episodes as usize).min(10);
+                match evaluate(&tm, snap, args.episodes as usize, args.seed, false, envs, 1) {
+                    Ok(r) => {
+                        results.lock().unwrap_or_else(|p| p.into_inner()).insert(snap.version, (snap.env_steps, r));
+                    }
+                    Err(e) => errors.lock().unwrap_or_else(|p| p.into_inner()).push(format!("version {}: {e:#}", snap.version)),
+                }
+            });
+        }
+    });
+    if let Some(e) = errors.into_inner().unwrap_or_default().first() {
+        anyhow::bail!("evaluation failed for {e}");
+    }
+    let results = results.into_inner().unwrap_or_default();
+    if let Some(path) = &args.plot {
+        let points: Vec<CurvePoint> = results
+            .values()
+            .map(|(steps, r)| CurvePoint { env_steps: *steps, score: r.mean_score, ret: r.mean_return })
+            .collect();
+        write_curve(path, &format!("{task}: re-scored snapshots ({} episodes each)", args.episodes), &points)?;
+    }
+    if args.json {
+        let rows: Vec<_> = results
+            .iter()
+            .map(|(v, (steps, r))| {
+                json!({ "policy_version": v, "env_steps": steps, "mean_score": r.mean_score, "std_score": r.std_score,
+                        "success_rate": r.success_rate, "mean_return": r.mean_return, "episodes": r.episodes })
+            })
+            .collect();
+        return print_json(&json!(rows));
+    }
+    println!("{:>8} {:>10} {:>10} {:>8} {:>12}", "version", "env_steps", "mean_score", "success", "mean_return");
+    for (v, (steps, r)) in &results {
+        println!("{v:>8} {steps:>10} {:>10.2} {:>8.2} {:>12.3}", r.mean_score, r.success_rate, r.mean_return);
+    }
+    println!(
+        "{} of {} snapshots re-scored on {} episodes each{}",
+        results.len(),
+        snaps.len(),
+        args.episodes,
+        if bad > 0 { format!("; {bad} unreadable snapshots skipped") } else { String::new() }
+    );
+    Ok(())
+}
+
+/// The task: `--task`, or the `config.toml` of the run directory holding the log.
+fn task_of(args: &RescoreArgs) -> anyhow::Result<(Task, Option<std::path::PathBuf>)> {
+    if let Some(t) = args.task {
+        return Ok((t, None));
+    }
+    let cfg_path = args.file.parent().map(|d| d.join("config.toml"));
+    match cfg_path.filter(|p| p.exists()) {
+        Some(p) => {
+            let cfg = TrainConfig::from_file(&p)?;
+            Ok((cfg.task.parse()?, cfg.model))
+        }
+        None => anyhow::bail!("pass --task: there is no config.toml beside {}", args.file.display()),
+    }
+}

@@ -1,0 +1,81 @@
+//! Every run is recorded and can be re-scored and replayed: a real short
+//! training run writes D/log.mcap; `log info` lists its channels; `rescore`
+//! evaluates its snapshots; `replay` puts its fragments back on zenoh.
+
+mod common;
+
+use std::process::Command;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::Duration;
+use trgail::commands::train::train_embedded;
+use trgail::transport::{free_port, Bus, Incoming, ZenohArgs};
+use trgail_proto::RolloutFragment;
+
+fn trgail(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_trgail")).args(args).output().unwrap()
+}
+
+#[test]
+fn record_info_rescore_and_replay_a_real_run() {
+    let dir = common::temp_dir("replay");
+    let mut cfg = common::small_config(2048);
+    cfg.record = true;
+    let summary = train_embedded(&cfg, &dir, None, false, Arc::new(AtomicBool::new(false))).unwrap();
+    let log = dir.join("log.mcap");
+    assert!(summary["log"]["samples"].as_u64().unwrap() > 0, "{summary}");
+
+    // log info: the run's channels, complete, with every policy version.
+    let info = trgail::record::info(&log).unwrap().to_json();
+    assert_eq!(info["truncated"], false, "{info}");
+    let channels = info["channels"].as_array().unwrap();
+    let count = |suffix: &str| -> u64 {
+        channels
+            .iter()
+            .filter(|c| c["topic"].as_str().unwrap().ends_with(suffix))
+            .map(|c| c["count"].as_u64().unwrap())
+            .sum()
+    };
+    let (fragments, snapshots) = (count("/rollout/actor-0"), count("/policy"));
+    // The 8 fragments the learner used, plus at most the one the actor made from the last version.
+    assert!((8..=9).contains(&fragments), "{info}");
+    assert_eq!(snapshots, 9, "versions 0..=8: {info}");
+
+    // rescore: every other snapshot (and the last), 2 episodes each.
+    let out = trgail(&["rescore", log.to_str().unwrap(), "--episodes", "2", "--every", "2", "--json", "--plot", dir.join("r.svg").to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let versions: Vec<u64> = rows.as_array().unwrap().iter().map(|r| r["policy_version"].as_u64().unwrap()).collect();
+    assert_eq!(versions, vec![0, 2, 4, 6, 8]);
+    for r in rows.as_array().unwrap() {
+        assert!(r["env_steps"].is_u64() && r["mean_score"].is_number(), "{r}");
+    }
+    assert!(dir.join("r.svg").exists());
+
+    // replay: the fragments, as fast as possible, under another run id.
+    let port = free_port().unwrap();
+    let listener = Bus::open(&ZenohArgs::loopback("replayed", Some(port), None), "listener").unwrap();
+    let (_sub, rx) = listener.subscribe::<RolloutFragment>(&listener.keys().rollout_all()).unwrap();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let out = trgail(&[
+        "replay", log.to_str().unwrap(), "--speed", "0", "--connect", &endpoint, "--as-run", "replayed",
+        "--topics", "trgail/*/rollout/**",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mut got = 0;
+    while got < fragments {
+        match rx.recv_timeout(Duration::from_secs(10)) {
+            Ok(Incoming::Message(f)) => {
+                assert_eq!(f.transitions(), 4 * 64);
+                got += 1;
+            }
+            Ok(Incoming::Rejected { key, error }) => panic!("{key}: {error}"),
+            Err(e) => panic!("only {got} of {fragments} replayed fragments arrived: {e}"),
+        }
+    }
+    // Bad input: a missing log and a glob that matches nothing.
+    let out = trgail(&["rescore", "/no/such/log.mcap", "--task", "pusher"]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).starts_with("error:"));
+    let out = trgail(&["replay", log.to_str().unwrap(), "--topics", "nothing/**"]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("matches"), "{}", String::from_utf8_lossy(&out.stderr));
+}
