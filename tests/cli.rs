@@ -1,16 +1,12 @@
 //! End-to-end tests of the `trgail` binary: env info, env rollout, bench env,
 //! and every bad input giving one clear line and a non-zero exit.
 
-use serde_json::Value;
-use std::process::{Command, Output};
+mod common;
 
-fn trgail(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_trgail"))
-        .args(args)
-        .env_remove("RUST_BACKTRACE")
-        .output()
-        .expect("run trgail")
-}
+use common::trgail;
+
+use serde_json::Value;
+
 
 fn json_of(args: &[&str]) -> Value {
     let out = trgail(args);

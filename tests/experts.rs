@@ -4,12 +4,9 @@
 
 mod common;
 
-use std::path::Path;
-use std::process::Command;
+use common::trgail;
 
-fn trgail(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_trgail")).args(args).output().unwrap()
-}
+use std::path::Path;
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))

@@ -2,18 +2,15 @@
 //! recorded RolloutFragment log to npz (read back with python3's stdlib,
 //! and numpy when installed) and jsonl, and bad inputs.
 
+mod common;
+
+use common::trgail;
+use std::process::Command;
+
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 use trgail_proto::{encode, FragmentDims, RolloutFragment};
 
-fn trgail(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_trgail"))
-        .args(args)
-        .env_remove("RUST_BACKTRACE")
-        .output()
-        .expect("run trgail")
-}
 
 fn export(args: &[&str]) -> Value {
     let out = trgail(args);

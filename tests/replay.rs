@@ -4,17 +4,14 @@
 
 mod common;
 
-use std::process::Command;
+use common::trgail;
+
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Duration;
 use trgail::commands::train::train_embedded;
 use trgail::transport::{free_port, Bus, Incoming, ZenohArgs};
 use trgail_proto::RolloutFragment;
-
-fn trgail(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_trgail")).args(args).output().unwrap()
-}
 
 #[test]
 fn record_info_rescore_and_replay_a_real_run() {

@@ -2,7 +2,17 @@
 #![allow(dead_code)]
 
 use std::path::PathBuf;
+use std::process::{Command, Output};
 use std::time::{Duration, Instant};
+
+/// Runs the `trgail` binary with `args` (no backtraces) and returns its output.
+pub fn trgail(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_trgail"))
+        .args(args)
+        .env_remove("RUST_BACKTRACE")
+        .output()
+        .expect("run trgail")
+}
 
 /// A fresh temporary directory for one test.
 pub fn temp_dir(name: &str) -> PathBuf {
