@@ -6,6 +6,14 @@ use trgail::{cli, commands};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    // Like other Unix tools, end quietly when stdout's reader goes away
+    // (`trgail ... | head`): Rust ignores SIGPIPE, which turns a closed pipe
+    // into a panic in `println!`.
+    // SAFETY: restoring a signal's default disposition at the very start of
+    // main, before any thread exists, has no memory-safety preconditions.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     // Small MLPs: candle's thread pool costs more than it gives (STACK.md).
     // Set before any candle call; a user's RAYON_NUM_THREADS wins.
     if std::env::var_os("RAYON_NUM_THREADS").is_none() {
