@@ -32,6 +32,7 @@ mod error;
 mod gae;
 mod loss;
 mod ppo;
+mod reward;
 mod reward_scale;
 mod service;
 
@@ -43,6 +44,7 @@ pub use error::LearnerError;
 pub use gae::{gae, Advantages, Block};
 pub use loss::{normalize_advantages, ppo_loss, LossCoefs, LossInputs, LossParts};
 pub use ppo::{Ppo, UpdateMetrics};
+pub use reward::{compose, softplus, IlSchedule, Psi, RewardParts};
 pub use reward_scale::RewardScaler;
 pub use service::{
     Incoming, LagStats, LearnerIo, LearnerService, RewardKind, ServiceConfig, ServiceSummary,
