@@ -196,11 +196,18 @@ impl RolloutWorker {
         stop: &AtomicBool,
         after: Option<u64>,
     ) -> Option<InferencePolicy> {
+        let start = Instant::now();
+        let mut warned = 0u64;
         while !stop.load(Ordering::Relaxed) {
             if let Some(p) = self.poll_policy(source) {
                 if after.is_none_or(|v| p.version() > v) {
                     return Some(p);
                 }
+            }
+            let waited = start.elapsed().as_secs();
+            if after.is_none() && waited / 10 > warned {
+                warned = waited / 10;
+                tracing::warn!("no policy snapshot from the learner after {waited} s: is it running, on this run id and endpoint?");
             }
             std::thread::sleep(Duration::from_micros(200));
         }

@@ -1,0 +1,177 @@
+//! [`DiscriminatorNet`]: an MLP on `[normalized obs ‖ clipped action]` giving one logit per row.
+
+use candle_core::{DType, Device, Tensor};
+use candle_nn::{VarBuilder, VarMap};
+use rand::Rng;
+use trgail_proto::nets::{init_mlp, linear, tanh};
+
+use crate::error::DiscError;
+
+/// Path of the discriminator's tensors in its `VarMap`.
+pub const DISC_PREFIX: &str = "disc";
+/// Name of the output layer (`disc.logit.weight [1, h_last]`, `disc.logit.bias [1]`).
+pub const DISC_HEAD: &str = "logit";
+
+/// A dense layer `y = x · Wᵀ + b`.
+#[derive(Debug, Clone)]
+struct Dense {
+    weight: Tensor,
+    bias: Tensor,
+}
+
+/// The discriminator MLP: hidden layers `disc.l{i}` (tanh), head `disc.logit`.
+#[derive(Debug, Clone)]
+pub struct DiscriminatorNet {
+    hidden: Vec<Dense>,
+    head: Dense,
+    obs_dim: usize,
+    act_dim: usize,
+    act_low: Vec<f32>,
+    act_high: Vec<f32>,
+}
+
+/// `(name, shape)` of every tensor of a discriminator with these widths.
+fn tensor_shapes(in_dim: usize, hidden: &[usize]) -> Vec<(String, Vec<usize>)> {
+    let mut out = Vec::new();
+    let mut input = in_dim;
+    for (i, &h) in hidden.iter().enumerate() {
+        out.push((format!("{DISC_PREFIX}.l{i}.weight"), vec![h, input]));
+        out.push((format!("{DISC_PREFIX}.l{i}.bias"), vec![h]));
+        input = h;
+    }
+    out.push((format!("{DISC_PREFIX}.{DISC_HEAD}.weight"), vec![1, input]));
+    out.push((format!("{DISC_PREFIX}.{DISC_HEAD}.bias"), vec![1]));
+    out
+}
+
+impl DiscriminatorNet {
+    /// The net's variables under `vb.pp("disc")`. Actions are clipped to
+    /// `[act_low[j], act_high[j]]` (both of length `act_dim`) before use.
+    pub fn new(
+        vb: &VarBuilder,
+        obs_dim: usize,
+        act_low: Vec<f32>,
+        act_high: Vec<f32>,
+        hidden: &[usize],
+    ) -> Result<Self, DiscError> {
+        let act_dim = act_low.len();
+        if act_high.len() != act_dim || act_dim == 0 || obs_dim == 0 {
+            return Err(DiscError::Config(format!(
+                "obs_dim {obs_dim}, act_low {act_dim} and act_high {} values",
+                act_high.len()
+            )));
+        }
+        if act_low.iter().zip(&act_high).any(|(l, h)| l.is_nan() || h.is_nan() || l > h) {
+            return Err(DiscError::Config("act_low must be ≤ act_high".into()));
+        }
+        if hidden.is_empty() || hidden.contains(&0) {
+            return Err(DiscError::Config(format!("hidden widths {hidden:?}")));
+        }
+        let vb = vb.pp(DISC_PREFIX);
+        let dense = |name: &str, input: usize, output: usize| -> Result<Dense, DiscError> {
+            let vb = vb.pp(name);
+            Ok(Dense {
+                weight: vb.get((output, input), "weight")?,
+                bias: vb.get(output, "bias")?,
+            })
+        };
+        let mut layers = Vec::with_capacity(hidden.len());
+        let mut input = obs_dim + act_dim;
+        for (i, &h) in hidden.iter().enumerate() {
+            layers.push(dense(&format!("l{i}"), input, h)?);
+            input = h;
+        }
+        Ok(Self {
+            hidden: layers,
+            head: dense(DISC_HEAD, input, 1)?,
+            obs_dim,
+            act_dim,
+            act_low,
+            act_high,
+        })
+    }
+
+    /// A new net in `varmap` (which should hold no `disc.*` yet), orthogonally initialised:
+    /// gain √2 hidden, 1 on the logit head, zero biases.
+    pub fn init<R: Rng + ?Sized>(
+        varmap: &mut VarMap,
+        obs_dim: usize,
+        act_low: Vec<f32>,
+        act_high: Vec<f32>,
+        hidden: &[usize],
+        rng: &mut R,
+    ) -> Result<Self, DiscError> {
+        let vb = VarBuilder::from_varmap(varmap, DType::F32, &Device::Cpu);
+        let net = Self::new(&vb, obs_dim, act_low, act_high, hidden)?;
+        init_mlp(
+            varmap,
+            &tensor_shapes(net.obs_dim + net.act_dim, hidden),
+            DISC_HEAD,
+            1.0,
+            rng,
+        )?;
+        Ok(net)
+    }
+
+    /// Observation width.
+    pub fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+
+    /// Action width.
+    pub fn act_dim(&self) -> usize {
+        self.act_dim
+    }
+
+    /// The input tensor `[n, obs+act]`: rows of `obs_norm` (already normalized) followed by the
+    /// clipped rows of `act`. The caller checked that both hold `n` whole rows.
+    pub fn input(&self, obs_norm: &[f32], act: &[f32], n: usize) -> Result<Tensor, DiscError> {
+        let width = self.obs_dim + self.act_dim;
+        let mut x = Vec::with_capacity(n * width);
+        for (o, a) in obs_norm
+            .chunks_exact(self.obs_dim)
+            .zip(act.chunks_exact(self.act_dim))
+            .take(n)
+        {
+            x.extend_from_slice(o);
+            x.extend(
+                a.iter()
+                    .zip(self.act_low.iter().zip(&self.act_high))
+                    .map(|(&v, (&lo, &hi))| if v.is_nan() { 0.0 } else { v.clamp(lo, hi) }),
+            );
+        }
+        Ok(Tensor::from_vec(x, (n, width), &Device::Cpu)?)
+    }
+
+    /// x: `[B, obs+act]` (from [`Self::input`]) → logits `[B]`.
+    pub fn forward(&self, x: &Tensor) -> Result<Tensor, DiscError> {
+        Ok(self.forward_hidden(x)?.0.squeeze(1)?)
+    }
+
+    /// Logits `[B, 1]` and the hidden activations, layer by layer.
+    fn forward_hidden(&self, x: &Tensor) -> Result<(Tensor, Vec<Tensor>), DiscError> {
+        let mut h = x.clone();
+        let mut acts = Vec::with_capacity(self.hidden.len());
+        for layer in &self.hidden {
+            h = tanh(&linear(&h, &layer.weight, &layer.bias)?)?;
+            acts.push(h.clone());
+        }
+        Ok((linear(&h, &self.head.weight, &self.head.bias)?, acts))
+    }
+
+    /// Logits `[B]` and `∂logit/∂x` `[B, obs+act]`, the latter written out analytically
+    /// (back through the tanh layers with plain tensor ops) so a penalty on it can itself be
+    /// differentiated: candle has no double backward.
+    pub fn forward_with_input_grad(&self, x: &Tensor) -> Result<(Tensor, Tensor), DiscError> {
+        let (logits, acts) = self.forward_hidden(x)?;
+        let b = x.dim(0)?;
+        // g: ∂logit/∂h_last, [B, h_last].
+        let mut g = self.head.weight.broadcast_as((b, self.head.weight.dim(1)?))?;
+        for (layer, h) in self.hidden.iter().zip(&acts).rev() {
+            // Through tanh (1 − h²), then through the layer's weight [out, in].
+            let dpre = (g * (1.0 - h.sqr()?)?)?;
+            g = dpre.matmul(&layer.weight)?;
+        }
+        Ok((logits.squeeze(1)?, g))
+    }
+}
