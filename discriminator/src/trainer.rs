@@ -93,7 +93,7 @@ fn softplus(x: &Tensor) -> candle_core::Result<Tensor> {
 impl Discriminator {
     /// A freshly initialised discriminator.
     pub fn new(cfg: DiscConfig) -> Result<Self, DiscError> {
-        if cfg.batch < 2 || !(cfg.lr > 0.0) || cfg.grad_penalty < 0.0 || cfg.entropy_bonus < 0.0 {
+        if cfg.batch < 2 || cfg.lr.is_nan() || cfg.lr <= 0.0 || cfg.grad_penalty < 0.0 || cfg.entropy_bonus < 0.0 {
             return Err(DiscError::Config(format!(
                 "batch {} (≥ 2), lr {}, grad_penalty {}, entropy_bonus {} (≥ 0)",
                 cfg.batch, cfg.lr, cfg.grad_penalty, cfg.entropy_bonus
@@ -135,7 +135,7 @@ impl Discriminator {
     fn rows(&self, obs: &[f32], act: &[f32]) -> Result<usize, DiscError> {
         let (od, ad) = (self.net.obs_dim(), self.net.act_dim());
         let n = obs.len() / od;
-        if obs.len() % od != 0 || act.len() != n * ad {
+        if obs.len() != n * od || act.len() != n * ad {
             return Err(DiscError::Shape {
                 obs_len: obs.len(),
                 act_len: act.len(),

@@ -1,0 +1,153 @@
+//! The discriminator separates a deterministic expert from uniform-random actions on the same
+//! observation distribution, so only the (obs → action) relation tells them apart.
+//!
+//! Why this cannot pass by chance: a classifier that learned nothing scores 0.5 per class in
+//! expectation. The held-out set is `HELD_OUT` = 4000 fresh rows per class, so the standard
+//! error of a per-class accuracy is at most √(0.25/4000) ≈ 0.008; the 0.9 threshold is ~50
+//! standard errors above chance. Everything (data, init, batches) is seeded, so the result is
+//! also reproducible.
+
+use std::time::Instant;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr_free::gaussian;
+use trgail_discriminator::{DiscConfig, Discriminator};
+
+const OBS: usize = 23;
+const ACT: usize = 7;
+const HELD_OUT: usize = 4000;
+
+mod rand_distr_free {
+    use rand::Rng;
+    /// A standard normal draw (Box–Muller), so the test needs no rand_distr.
+    pub fn gaussian<R: Rng>(rng: &mut R) -> f32 {
+        let u1: f32 = rng.random_range(f32::EPSILON..1.0);
+        let u2: f32 = rng.random();
+        (-2.0 * u1.ln()).sqrt() * (std::f32::consts::TAU * u2).cos()
+    }
+}
+
+/// Obs ~ N(offset, scale²) per dimension (a fixed Gaussian, not standardised, so the
+/// normalizer matters).
+fn obs_rows(rng: &mut ChaCha8Rng, n: usize) -> Vec<f32> {
+    (0..n * OBS)
+        .map(|k| {
+            let j = (k % OBS) as f32;
+            0.3 * j - 2.0 + (0.5 + 0.1 * j) * gaussian(rng)
+        })
+        .collect()
+}
+
+/// The expert: a = tanh(M · standardised obs), M fixed.
+struct Expert {
+    m: Vec<f32>,
+}
+
+impl Expert {
+    fn new() -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let m = (0..ACT * OBS)
+            .map(|_| gaussian(&mut rng) * (1.5 / (OBS as f32).sqrt()))
+            .collect();
+        Self { m }
+    }
+
+    fn act(&self, obs: &[f32]) -> Vec<f32> {
+        let mut out = Vec::with_capacity(obs.len() / OBS * ACT);
+        for o in obs.chunks_exact(OBS) {
+            let z: Vec<f32> = o
+                .iter()
+                .enumerate()
+                .map(|(j, &x)| {
+                    let j = j as f32;
+                    (x - (0.3 * j - 2.0)) / (0.5 + 0.1 * j)
+                })
+                .collect();
+            for i in 0..ACT {
+                let s: f32 = (0..OBS).map(|j| self.m[i * OBS + j] * z[j]).sum();
+                out.push(s.tanh());
+            }
+        }
+        out
+    }
+}
+
+fn uniform_acts(rng: &mut ChaCha8Rng, n: usize) -> Vec<f32> {
+    (0..n * ACT).map(|_| rng.random_range(-1.0..1.0)).collect()
+}
+
+#[test]
+fn separates_expert_from_random_actions_on_held_out_data() {
+    let start = Instant::now();
+    let expert = Expert::new();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut d = Discriminator::new(DiscConfig {
+        seed: 3,
+        lr: 2e-3,
+        ..DiscConfig::default()
+    })
+    .expect("default config is valid");
+
+    let n_train = 20_000;
+    let eo = obs_rows(&mut rng, n_train);
+    d.add_expert(&eo, &expert.act(&eo)).expect("shapes fit");
+    let ao = obs_rows(&mut rng, n_train);
+    d.add_agent(&ao, &uniform_acts(&mut rng, n_train))
+        .expect("shapes fit");
+
+    let steps = 500;
+    let mut last = None;
+    for _ in 0..steps {
+        last = Some(d.train_step().expect("a step on valid data"));
+    }
+    assert_eq!(d.version(), steps);
+    let train_time = start.elapsed();
+
+    // Fresh, held-out samples.
+    let mut held = ChaCha8Rng::seed_from_u64(99);
+    let ho = obs_rows(&mut held, HELD_OUT);
+    let pe = d.prob(&ho, &expert.act(&ho)).expect("shapes fit");
+    let ho2 = obs_rows(&mut held, HELD_OUT);
+    let pa = d
+        .prob(&ho2, &uniform_acts(&mut held, HELD_OUT))
+        .expect("shapes fit");
+    let acc_e = pe.iter().filter(|&&p| p > 0.5).count() as f64 / HELD_OUT as f64;
+    let acc_a = pa.iter().filter(|&&p| p < 0.5).count() as f64 / HELD_OUT as f64;
+    eprintln!(
+        "held-out acc expert {acc_e:.4} agent {acc_a:.4}; last batch {last:?}; \
+         {steps} steps in {train_time:?}, total {:?}",
+        start.elapsed()
+    );
+    assert!(acc_e > 0.9, "expert accuracy {acc_e}");
+    assert!(acc_a > 0.9, "agent accuracy {acc_a}");
+}
+
+#[test]
+fn options_and_errors() {
+    let mut d = Discriminator::new(DiscConfig {
+        grad_penalty: 1.0,
+        entropy_bonus: 1e-3,
+        agent_replay: 10,
+        ..DiscConfig::default()
+    })
+    .expect("valid config");
+    assert!(d.train_step().is_err(), "no data yet");
+    assert!(d.add_expert(&[0.0; OBS], &[0.0; ACT + 1]).is_err());
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let o = obs_rows(&mut rng, 50);
+    d.add_expert(&o, &uniform_acts(&mut rng, 50)).expect("fits");
+    d.add_agent(&o, &uniform_acts(&mut rng, 50)).expect("fits");
+    assert_eq!(d.agent_len(), 10);
+    let m = d.train_step().expect("a step with both regularisers");
+    assert!(m.loss.is_finite());
+    // Out-of-range actions are clipped: 5.0 and 1.0 give the same logit.
+    let l5 = d.logits(&o[..OBS], &[5.0; ACT]).expect("fits");
+    let l1 = d.logits(&o[..OBS], &[1.0; ACT]).expect("fits");
+    assert_eq!(l5, l1);
+    assert!(Discriminator::new(DiscConfig {
+        batch: 0,
+        ..DiscConfig::default()
+    })
+    .is_err());
+}
