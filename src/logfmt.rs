@@ -28,6 +28,7 @@ pub fn type_name(k: u8) -> Option<&'static str> {
         kind::EPISODE_SUMMARY => "EpisodeSummary",
         kind::POLICY_SNAPSHOT => "PolicySnapshot",
         kind::EXPERT_BATCH => "ExpertBatch",
+        kind::DISCRIMINATOR_SNAPSHOT => "DiscriminatorSnapshot",
         _ => return None,
     })
 }

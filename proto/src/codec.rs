@@ -17,7 +17,7 @@ use bincode::enc::write::Writer;
 use crate::error::{DecodeError, EncodeError};
 use crate::header::PROTOCOL_VERSION;
 use crate::message::{AnyMessage, Message};
-use crate::{EpisodeSummary, ExpertBatch, PolicySnapshot, RolloutFragment};
+use crate::{DiscriminatorSnapshot, EpisodeSummary, ExpertBatch, PolicySnapshot, RolloutFragment};
 
 /// First four bytes of every encoded message.
 pub const MAGIC: [u8; 4] = *b"TRGL";
@@ -97,6 +97,7 @@ pub fn decode_any(bytes: &[u8]) -> Result<AnyMessage, DecodeError> {
         EpisodeSummary::KIND => decode_body::<EpisodeSummary>(body).map(AnyMessage::from),
         PolicySnapshot::KIND => decode_body::<PolicySnapshot>(body).map(AnyMessage::from),
         ExpertBatch::KIND => decode_body::<ExpertBatch>(body).map(AnyMessage::from),
+        DiscriminatorSnapshot::KIND => decode_body::<DiscriminatorSnapshot>(body).map(AnyMessage::from),
         got => Err(DecodeError::UnknownKind { got }),
     }
 }

@@ -55,6 +55,7 @@
 //! `nets::random_policy_weights`) for tests in other crates.
 
 mod codec;
+mod disc_snapshot;
 mod episode;
 mod expert;
 mod error;
@@ -79,4 +80,5 @@ pub use keys::{validate_segment, Keys, MAX_SEGMENT_LEN, ROOT};
 pub use message::{kind, AnyMessage, Message};
 pub use snapshot::PolicySnapshot;
 pub use expert::ExpertBatch;
+pub use disc_snapshot::DiscriminatorSnapshot;
 pub use validate::check_finite;

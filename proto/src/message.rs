@@ -5,6 +5,7 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 use crate::episode::EpisodeSummary;
+use crate::disc_snapshot::DiscriminatorSnapshot;
 use crate::expert::ExpertBatch;
 use crate::error::ValidationError;
 use crate::fragment::RolloutFragment;
@@ -21,6 +22,8 @@ pub mod kind {
     pub const POLICY_SNAPSHOT: u8 = 3;
     /// [`ExpertBatch`](crate::ExpertBatch).
     pub const EXPERT_BATCH: u8 = 4;
+    /// [`DiscriminatorSnapshot`](crate::DiscriminatorSnapshot).
+    pub const DISCRIMINATOR_SNAPSHOT: u8 = 5;
 }
 
 /// A message that travels on the wire: a serde type with a kind tag and a validity check.
@@ -61,6 +64,8 @@ pub enum AnyMessage {
     PolicySnapshot(PolicySnapshot),
     /// Kind [`kind::EXPERT_BATCH`].
     ExpertBatch(ExpertBatch),
+    /// Kind [`kind::DISCRIMINATOR_SNAPSHOT`].
+    DiscriminatorSnapshot(DiscriminatorSnapshot),
 }
 
 impl AnyMessage {
@@ -71,6 +76,7 @@ impl AnyMessage {
             Self::EpisodeSummary(_) => EpisodeSummary::KIND,
             Self::PolicySnapshot(_) => PolicySnapshot::KIND,
             Self::ExpertBatch(_) => ExpertBatch::KIND,
+            Self::DiscriminatorSnapshot(_) => DiscriminatorSnapshot::KIND,
         }
     }
 
@@ -81,6 +87,7 @@ impl AnyMessage {
             Self::EpisodeSummary(_) => EpisodeSummary::NAME,
             Self::PolicySnapshot(_) => PolicySnapshot::NAME,
             Self::ExpertBatch(_) => ExpertBatch::NAME,
+            Self::DiscriminatorSnapshot(_) => DiscriminatorSnapshot::NAME,
         }
     }
 
@@ -91,6 +98,7 @@ impl AnyMessage {
             Self::EpisodeSummary(m) => m.header(),
             Self::PolicySnapshot(m) => m.header(),
             Self::ExpertBatch(m) => m.header(),
+            Self::DiscriminatorSnapshot(m) => m.header(),
         }
     }
 }
@@ -116,5 +124,11 @@ impl From<PolicySnapshot> for AnyMessage {
 impl From<ExpertBatch> for AnyMessage {
     fn from(m: ExpertBatch) -> Self {
         Self::ExpertBatch(m)
+    }
+}
+
+impl From<DiscriminatorSnapshot> for AnyMessage {
+    fn from(m: DiscriminatorSnapshot) -> Self {
+        Self::DiscriminatorSnapshot(m)
     }
 }
