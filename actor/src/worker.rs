@@ -150,7 +150,6 @@ impl RolloutWorker {
         let first_version = policy.version();
         while !stop.load(Ordering::Relaxed) {
             let fragment = self.collect(&policy, sink)?;
-            let version = fragment.policy_version;
             let t = Instant::now();
             sink.fragment(fragment).map_err(WorkerError::Sink)?;
             self.stats.send_s += t.elapsed().as_secs_f64();
@@ -171,7 +170,6 @@ impl RolloutWorker {
                 }
             }
             self.stats.wait_s += t.elapsed().as_secs_f64();
-            let _ = version;
         }
         Ok(self.stats.clone())
     }
