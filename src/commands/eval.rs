@@ -5,17 +5,24 @@ use crate::cli::EvalArgs;
 use crate::policy_file;
 use crate::run::evaluate::evaluate;
 use anyhow::Context;
+use std::collections::BTreeMap;
 use trgail_learner::Ppo;
 use trgail_proto::{Header, PolicySnapshot};
 
 /// Loads a policy from a policy file or a checkpoint directory.
 pub fn load_policy(path: &std::path::Path) -> anyhow::Result<PolicySnapshot> {
+    Ok(load_policy_with_meta(path)?.0)
+}
+
+/// Like [`load_policy`], also returning a policy file's extra metadata
+/// (`task`, `eval`, ...; empty for a checkpoint directory).
+pub fn load_policy_with_meta(path: &std::path::Path) -> anyhow::Result<(PolicySnapshot, BTreeMap<String, String>)> {
     let header = Header::new("eval", "eval", 0);
     if path.is_dir() {
         let (ppo, _) = Ppo::load_checkpoint(path).with_context(|| format!("cannot load checkpoint {}", path.display()))?;
-        return Ok(ppo.snapshot(header)?);
+        return Ok((ppo.snapshot(header)?, BTreeMap::new()));
     }
-    Ok(policy_file::load(path, header)?.0)
+    policy_file::load(path, header)
 }
 
 /// Runs the evaluation and prints it.

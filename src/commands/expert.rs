@@ -1,6 +1,6 @@
 //! `trgail expert record`: demonstrations from an expert policy.
 
-use super::eval::load_policy;
+use super::eval::load_policy_with_meta;
 use super::load_task;
 use crate::cli::ExpertRecordArgs;
 use crate::demos;
@@ -21,12 +21,11 @@ struct Track {
 /// Records `--episodes` deterministic trajectories and writes them to `--out`.
 pub fn record(args: &ExpertRecordArgs) -> anyhow::Result<()> {
     let tm = load_task(&args.task)?;
-    let snap = load_policy(&args.policy)?;
+    let (snap, extra) = load_policy_with_meta(&args.policy)?;
     // The expert's own score: its 100-episode evaluation if the policy file carries one.
-    let evaluated = crate::policy_file::load(&args.policy, Header::new("demos", "expert", 0))
-        .ok()
-        .and_then(|(_, extra)| extra.get("eval").cloned())
-        .and_then(|e| serde_json::from_str::<serde_json::Value>(&e).ok())
+    let evaluated = extra
+        .get("eval")
+        .and_then(|e| serde_json::from_str::<serde_json::Value>(e).ok())
         .and_then(|e| e["mean_score"].as_f64());
     let mut policy = SnapshotPolicy::new(InferencePolicy::from_snapshot(&snap)?, true, args.seed);
     let n = args.episodes.clamp(1, 16);

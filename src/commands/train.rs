@@ -28,7 +28,6 @@ pub fn train(args: &TrainArgs) -> anyhow::Result<()> {
     if args.no_record {
         cfg.record = false;
     }
-    cfg.validate()?;
     let run_dir = args.run_dir.clone().unwrap_or_else(|| default_run_dir(&cfg));
     let stop = Arc::new(AtomicBool::new(false));
     let summary = train_embedded(&cfg, &run_dir, args.resume.as_deref(), !args.no_progress, stop)?;
