@@ -5,14 +5,131 @@
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use trgail_learner::{PpoConfig, RewardKind};
+use trgail_learner::{BcConfig, IlSchedule, PpoConfig, Psi, RewardKind};
 
-/// The algorithm to train (more come with the discriminator service).
+/// The algorithm to train: TRGAIL and the paper's baselines, from one runtime.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
-#[serde(rename_all = "lowercase")]
 pub enum Algo {
-    /// PPO on the chosen reward, no imitation.
+    /// PPO on `w_task·r_task + w_il·ψ(D)`: task reward plus GAIL's imitation reward.
+    #[serde(rename = "trgail")]
+    Trgail,
+    /// GAIL: PPO on the imitation reward alone (`w_task` = 0).
+    #[serde(rename = "gail")]
+    Gail,
+    /// PPO on the task reward alone (`w_il` = 0, no discriminator).
+    #[serde(rename = "ppo")]
     Ppo,
+    /// Behaviour cloning: supervised maximum likelihood on the demonstrations; the actors
+    /// only evaluate.
+    #[serde(rename = "bc")]
+    Bc,
+    /// BC pretraining, then PPO on the task reward.
+    #[serde(rename = "bc+ppo")]
+    #[value(name = "bc+ppo")]
+    BcPpo,
+}
+
+impl Algo {
+    /// The name used on the command line, in config files and in result tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Algo::Trgail => "trgail",
+            Algo::Gail => "gail",
+            Algo::Ppo => "ppo",
+            Algo::Bc => "bc",
+            Algo::BcPpo => "bc+ppo",
+        }
+    }
+
+    /// Whether the run needs a discriminator (and so an expert stream).
+    pub fn uses_discriminator(self) -> bool {
+        matches!(self, Algo::Trgail | Algo::Gail)
+    }
+
+    /// Whether the run needs demonstrations at all.
+    pub fn uses_demos(self) -> bool {
+        !matches!(self, Algo::Ppo)
+    }
+
+    /// Whether the learner behaviour-clones the demonstrations first.
+    pub fn uses_bc(self) -> bool {
+        matches!(self, Algo::Bc | Algo::BcPpo)
+    }
+}
+
+impl std::fmt::Display for Algo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Algo {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Algo, String> {
+        [Algo::Trgail, Algo::Gail, Algo::Ppo, Algo::Bc, Algo::BcPpo]
+            .into_iter()
+            .find(|a| a.name() == s)
+            .ok_or_else(|| format!("unknown algorithm {s:?}: expected trgail, gail, ppo, bc or bc+ppo"))
+    }
+}
+
+/// The imitation reward and how it is mixed with the task reward.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ImitationConfig {
+    /// Weight of the task reward (forced to 0 by `algo = "gail"`).
+    pub w_task: f64,
+    /// Weight of the imitation reward ψ(D) (forced to 0 by `ppo` and `bc+ppo`).
+    pub w_il: f64,
+    /// ψ: `log-d` (the paper's), `neg-log-1m-d` or `logit`.
+    pub psi: Psi,
+    /// ψ is clipped to `[clip[0], clip[1]]`.
+    pub clip: [f64; 2],
+    /// How `w_il` changes: `constant`, `linear:END` or `adaptive`.
+    pub schedule: IlSchedule,
+}
+
+impl Default for ImitationConfig {
+    fn default() -> Self {
+        ImitationConfig { w_task: 1.0, w_il: 1.0, psi: Psi::LogD, clip: [-10.0, 10.0], schedule: IlSchedule::Constant }
+    }
+}
+
+/// The discriminator service's settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DiscSettings {
+    /// Adam learning rate.
+    pub lr: f64,
+    /// Rows per training step (half expert, half agent).
+    pub batch: usize,
+    /// Hidden layer widths.
+    pub hidden: Vec<usize>,
+    /// Weight of the gradient penalty on expert rows (0 = off).
+    pub grad_penalty: f64,
+    /// Weight of the entropy bonus (0 = off).
+    pub entropy_bonus: f64,
+    /// Most recent agent transitions kept for training.
+    pub agent_replay: usize,
+    /// One training step per this many new agent transitions.
+    pub samples_per_step: usize,
+    /// Publish a snapshot every this many training steps.
+    pub publish_every: u64,
+}
+
+impl Default for DiscSettings {
+    fn default() -> Self {
+        DiscSettings {
+            lr: 3e-4,
+            batch: 256,
+            hidden: vec![64, 64],
+            grad_penalty: 0.0,
+            entropy_bonus: 0.0,
+            agent_replay: 50_000,
+            samples_per_step: 128,
+            publish_every: 8,
+        }
+    }
 }
 
 /// A training run's settings. Every field has a default; a TOML file may set any subset.
@@ -25,8 +142,13 @@ pub struct TrainConfig {
     pub model: Option<PathBuf>,
     /// Algorithm.
     pub algo: Algo,
-    /// Reward the learner optimizes: dense (shaped) or task (binary achievement).
+    /// The environment reward the learner uses as `r_task`: task (binary achievement, the
+    /// paper's) or dense (shaped, for training experts).
     pub reward: RewardKind,
+    /// Demonstrations file (MCAP of ExpertBatch); unset = the shipped demos of the task.
+    pub demos: Option<PathBuf>,
+    /// Demonstration trajectories used (the first K of the file).
+    pub trajectories: usize,
     /// Env steps to consume in total.
     pub steps: u64,
     /// Actor processes (threads, in the embedded run).
@@ -50,6 +172,12 @@ pub struct TrainConfig {
     pub seed: u64,
     /// Record all traffic of the run to `D/log.mcap` (for replay and re-scoring).
     pub record: bool,
+    /// Reward composition (trgail, gail).
+    pub imitation: ImitationConfig,
+    /// Discriminator (trgail, gail).
+    pub disc: DiscSettings,
+    /// Behaviour cloning (bc, bc+ppo).
+    pub bc: BcConfig,
     /// PPO hyperparameters.
     pub ppo: PpoConfig,
 }
@@ -59,8 +187,10 @@ impl Default for TrainConfig {
         TrainConfig {
             task: "pusher".into(),
             model: None,
-            algo: Algo::Ppo,
-            reward: RewardKind::Dense,
+            algo: Algo::Trgail,
+            reward: RewardKind::Task,
+            demos: None,
+            trajectories: 1,
             steps: 1_000_000,
             actors: 2,
             envs_per_actor: 8,
@@ -72,6 +202,9 @@ impl Default for TrainConfig {
             eval_episodes: 100,
             seed: 0,
             record: true,
+            imitation: ImitationConfig::default(),
+            disc: DiscSettings::default(),
+            bc: BcConfig::default(),
             ppo: PpoConfig::default(),
         }
     }
@@ -133,6 +266,32 @@ impl TrainConfig {
         if self.steps == 0 {
             anyhow::bail!("steps must be at least 1");
         }
+        if self.algo.uses_demos() && self.trajectories == 0 {
+            anyhow::bail!("trajectories must be at least 1 for {}", self.algo);
+        }
+        let im = &self.imitation;
+        if !(im.w_task.is_finite() && im.w_il.is_finite() && im.w_task >= 0.0 && im.w_il >= 0.0) {
+            anyhow::bail!("imitation.w_task and imitation.w_il must be finite and ≥ 0");
+        }
+        if !(im.clip[0].is_finite() && im.clip[1].is_finite() && im.clip[0] < im.clip[1]) {
+            anyhow::bail!("imitation.clip must be two finite numbers, low < high");
+        }
+        let d = &self.disc;
+        if d.batch < 2 || d.samples_per_step == 0 || d.publish_every == 0 || !(d.lr > 0.0 && d.lr.is_finite()) {
+            anyhow::bail!("disc: batch ≥ 2, samples_per_step ≥ 1, publish_every ≥ 1 and lr > 0");
+        }
         Ok(())
+    }
+
+    /// `(w_task, w_il)` as the algorithm applies them: gail drops the task reward, ppo and
+    /// bc+ppo drop the imitation reward, bc uses neither.
+    pub fn weights(&self) -> (f64, f64) {
+        let im = &self.imitation;
+        match self.algo {
+            Algo::Trgail => (im.w_task, im.w_il),
+            Algo::Gail => (0.0, im.w_il),
+            Algo::Ppo | Algo::BcPpo => (im.w_task, 0.0),
+            Algo::Bc => (0.0, 0.0),
+        }
     }
 }

@@ -7,6 +7,7 @@ use crate::logfmt::{message_encoding, schema_name};
 use crate::record::{LogReader, LogWriter};
 use anyhow::{bail, Context};
 use std::path::Path;
+use trgail_actor::Task;
 use trgail_proto::{decode, encode, ExpertBatch, Message};
 
 /// Writes `batches` to `path` (chunked, zstd).
@@ -23,11 +24,47 @@ pub fn write(path: &Path, run: &str, batches: &[ExpertBatch]) -> anyhow::Result<
     Ok(())
 }
 
+/// The demonstrations shipped with trgail (15 trajectories per task, see
+/// `data/demos/`), embedded in the binary.
+fn shipped(task: Task) -> &'static [u8] {
+    match task {
+        Task::Pusher => include_bytes!("../data/demos/pusher.mcap"),
+        Task::Striker => include_bytes!("../data/demos/striker.mcap"),
+        Task::Thrower => include_bytes!("../data/demos/thrower.mcap"),
+    }
+}
+
+/// The first `trajectories` demonstrations of `task`: from `path`, or the shipped ones.
+/// Refuses a file of another task and one with fewer trajectories than asked for.
+pub fn load(path: Option<&Path>, task: Task, trajectories: usize) -> anyhow::Result<Vec<ExpertBatch>> {
+    let (mut batches, name) = match path {
+        Some(p) => (read(p)?, p.display().to_string()),
+        None => {
+            let name = format!("<shipped {} demos>", task.name());
+            let reader = LogReader::from_bytes(Path::new(&name), shipped(task).to_vec())?;
+            (read_from(&reader)?, name)
+        }
+    };
+    if let Some(b) = batches.iter().find(|b| b.task != task.name()) {
+        bail!("{name} holds {} demonstrations, the run's task is {}", b.task, task.name());
+    }
+    if trajectories == 0 || batches.len() < trajectories {
+        bail!("{name} holds {} trajectories, {trajectories} were asked for (1..={})", batches.len(), batches.len());
+    }
+    batches.truncate(trajectories);
+    Ok(batches)
+}
+
 /// Reads every `ExpertBatch` of a demonstrations file, in order. Refuses
 /// damaged files, files of another protocol version, and files without
 /// expert messages.
 pub fn read(path: &Path) -> anyhow::Result<Vec<ExpertBatch>> {
     let reader = LogReader::open(path).with_context(|| format!("cannot read demonstrations {}", path.display()))?;
+    read_from(&reader)
+}
+
+fn read_from(reader: &LogReader) -> anyhow::Result<Vec<ExpertBatch>> {
+    let path = reader.path();
     let (mut out, mut failure) = (Vec::new(), None);
     let end = reader.scan(|m| {
         if failure.is_some() || m.schema != schema_name(ExpertBatch::NAME) {

@@ -20,6 +20,8 @@ use trgail::commands::train::train_embedded;
 fn ppo_learns_pusher_dense_reward_on_a_small_budget() {
     let dir = common::temp_dir("learning");
     let cfg = trgail::config::TrainConfig {
+        algo: trgail::config::Algo::Ppo,
+        reward: trgail_learner::RewardKind::Dense,
         steps: 120_000,
         actors: 2,
         envs_per_actor: 8,

@@ -1,17 +1,23 @@
 //! [`DiscError`]: why a discriminator call failed.
 
-use thiserror::Error;
+use std::path::PathBuf;
 
-/// A discriminator call was refused or a tensor op failed.
+use thiserror::Error;
+use trgail_proto::nets::NetError;
+
+/// A discriminator call was refused or a tensor op failed. Nothing is half-applied: a refused
+/// call leaves the discriminator as it was, except where a variant says otherwise.
 #[derive(Debug, Error)]
 #[non_exhaustive]
 pub enum DiscError {
     /// A candle tensor op failed.
     #[error("tensor op failed: {0}")]
     Candle(#[from] candle_core::Error),
-    /// Initialisation or weight handling in proto's `nets` failed.
+    /// Initialisation, the optimizer or weight handling in proto's `nets` failed (a
+    /// non-finite gradient norm is [`NetError::NonFiniteGradNorm`]: the step was refused, only
+    /// the batch sampler's state advanced).
     #[error(transparent)]
-    Net(#[from] trgail_proto::nets::NetError),
+    Net(#[from] NetError),
     /// The configuration is unusable.
     #[error("invalid discriminator config: {0}")]
     Config(String),
@@ -27,7 +33,54 @@ pub enum DiscError {
         /// Action width.
         act_dim: usize,
     },
+    /// An observation is NaN or infinite (it would poison the normalizer); nothing was added.
+    #[error("obs holds the non-finite value {value} at flat index {index}")]
+    NonFinite {
+        /// Flat index of the first bad value.
+        index: usize,
+        /// The value.
+        value: f32,
+    },
     /// A training step needs both expert and agent data.
     #[error("no {0} transitions yet")]
     Empty(&'static str),
+    /// Reading or writing a checkpoint file failed.
+    #[error("{}: {source}", path.display())]
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// The IO error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A checkpoint's `meta.json` is not JSON of the expected shape.
+    #[error("{}: {source}", path.display())]
+    Json {
+        /// The file.
+        path: PathBuf,
+        /// The JSON error.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// A checkpoint holds inconsistent state (another format, an invalid config, normalizer or
+    /// rng state).
+    #[error("{}: {reason}", path.display())]
+    Checkpoint {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A checkpoint's safetensors file holds the wrong tensors (names, shapes, dtype, values).
+    #[error("{}: {source}", path.display())]
+    CheckpointWeights {
+        /// The file.
+        path: PathBuf,
+        /// The mismatch.
+        #[source]
+        source: NetError,
+    },
+    /// The transport refused to carry a message (from a [`DiscIo`](crate::DiscIo)).
+    #[error("transport: {0}")]
+    Transport(String),
 }

@@ -1,20 +1,53 @@
 //! The GAIL discriminator of trgail: `D(s, a) = σ(f(norm(s), clip(a)))`, trained to tell expert
 //! transitions (label 1) from recent agent transitions (label 0).
 //!
-//! - [`DiscriminatorNet`]: the MLP (tanh hidden layers, one logit), under `vb.pp("disc")`.
-//! - [`Discriminator`]: net + observation normalizer + AdamW + expert set + agent ring buffer;
-//!   [`Discriminator::train_step`] does one balanced BCE step and returns [`Metrics`].
+//! # Data flow
+//!
+//! ```text
+//! ExpertBatch ──(task, dims, dedup)──► add_expert ─┐  (obs also merged into the normalizer)
+//! RolloutFragment ──(dims)──► add_agent ───────────┤
+//!                                                  ▼
+//!        train_step: balanced batch ─► BCE (− entropy bonus + grad penalty) ─► Adam (clip)
+//!                                                  ▼
+//!        snapshot ─► DiscriminatorSnapshot ─► learner: DiscScorer::from_snapshot ─► logits
+//!        save_checkpoint / load_checkpoint ─► <dir>/{disc,optimizer}.safetensors, meta.json
+//! ```
+//!
+//! - [`DiscriminatorNet`]: the MLP (tanh hidden layers, one logit), under `vb.pp("disc")`;
+//!   its tensor schema is proto's [`disc_tensors`](trgail_proto::nets::disc_tensors).
+//! - [`Discriminator`]: net + observation normalizer + Adam (proto's
+//!   [`Adam`](trgail_proto::nets::Adam): host-side moments, global gradient-norm clipping) +
+//!   expert set + agent ring buffer; [`Discriminator::train_step`] does one balanced BCE step
+//!   and returns [`Metrics`]; [`Discriminator::snapshot`] gives the wire message.
+//! - Checkpoints ([`Discriminator::save_checkpoint`], [`Discriminator::load_checkpoint`]):
+//!   weights, Adam state, normalizer, version, config and the exact batch-sampler rng
+//!   position, so training resumes bit for bit given the same data. The data itself is not
+//!   saved: the expert stream re-sends the demonstrations and the agent replay restarts empty.
+//! - [`DiscService`]: the transport-agnostic loop ([`DiscIo`]) that feeds fragments and expert
+//!   batches in, trains on a schedule, publishes snapshots and reports
+//!   [`DiscMetrics`](trgail_proto::DiscMetrics).
 //! - [`DiscConfig`]: hyper-parameters. [`DiscError`]: every failure (never a panic).
 //!
-//! The crate knows nothing about PPO: the learner turns [`Discriminator::logits`] into the
-//! imitation reward (`log D = −softplus(−logit)`) itself.
+//! The crate knows nothing about PPO: the learner scores transitions with proto's
+//! [`DiscScorer`](trgail_proto::nets::DiscScorer) (the same function as
+//! [`Discriminator::logits`], in plain Rust) and turns logits into the imitation reward
+//! (`log D = −softplus(−logit)`) itself.
 
 mod buffer;
+mod checkpoint;
 mod error;
 mod net;
+mod service;
 mod trainer;
 
 pub use buffer::Transitions;
+pub use checkpoint::{
+    CHECKPOINT_FORMAT, CHECKPOINT_META, CHECKPOINT_OPTIMIZER, CHECKPOINT_WEIGHTS,
+};
 pub use error::DiscError;
-pub use net::{DiscriminatorNet, DISC_HEAD, DISC_PREFIX};
-pub use trainer::{DiscConfig, Discriminator, Metrics};
+pub use net::DiscriminatorNet;
+pub use service::{
+    DiscIncoming, DiscIo, DiscService, DiscServiceConfig, DiscSummary, MAX_BACKLOG_FRAGMENTS,
+};
+pub use trainer::{DiscConfig, Discriminator, Metrics, DISC_ADAM_EPS};
+pub use trgail_proto::nets::{DISC_HEAD, DISC_PREFIX};

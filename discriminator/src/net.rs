@@ -3,14 +3,11 @@
 use candle_core::{DType, Device, Tensor};
 use candle_nn::{VarBuilder, VarMap};
 use rand::Rng;
-use trgail_proto::nets::{init_mlp, linear, tanh};
+use trgail_proto::nets::{
+    clip_action, disc_tensors, init_mlp, linear, tanh, DISC_HEAD, DISC_PREFIX,
+};
 
 use crate::error::DiscError;
-
-/// Path of the discriminator's tensors in its `VarMap`.
-pub const DISC_PREFIX: &str = "disc";
-/// Name of the output layer (`disc.logit.weight [1, h_last]`, `disc.logit.bias [1]`).
-pub const DISC_HEAD: &str = "logit";
 
 /// A dense layer `y = x · Wᵀ + b`.
 #[derive(Debug, Clone)]
@@ -30,20 +27,6 @@ pub struct DiscriminatorNet {
     act_high: Vec<f32>,
 }
 
-/// `(name, shape)` of every tensor of a discriminator with these widths.
-fn tensor_shapes(in_dim: usize, hidden: &[usize]) -> Vec<(String, Vec<usize>)> {
-    let mut out = Vec::new();
-    let mut input = in_dim;
-    for (i, &h) in hidden.iter().enumerate() {
-        out.push((format!("{DISC_PREFIX}.l{i}.weight"), vec![h, input]));
-        out.push((format!("{DISC_PREFIX}.l{i}.bias"), vec![h]));
-        input = h;
-    }
-    out.push((format!("{DISC_PREFIX}.{DISC_HEAD}.weight"), vec![1, input]));
-    out.push((format!("{DISC_PREFIX}.{DISC_HEAD}.bias"), vec![1]));
-    out
-}
-
 impl DiscriminatorNet {
     /// The net's variables under `vb.pp("disc")`. Actions are clipped to
     /// `[act_low[j], act_high[j]]` (both of length `act_dim`) before use.
@@ -61,7 +44,11 @@ impl DiscriminatorNet {
                 act_high.len()
             )));
         }
-        if act_low.iter().zip(&act_high).any(|(l, h)| l.is_nan() || h.is_nan() || l > h) {
+        if act_low
+            .iter()
+            .zip(&act_high)
+            .any(|(l, h)| l.is_nan() || h.is_nan() || l > h)
+        {
             return Err(DiscError::Config("act_low must be ≤ act_high".into()));
         }
         if hidden.is_empty() || hidden.contains(&0) {
@@ -105,7 +92,7 @@ impl DiscriminatorNet {
         let net = Self::new(&vb, obs_dim, act_low, act_high, hidden)?;
         init_mlp(
             varmap,
-            &tensor_shapes(net.obs_dim + net.act_dim, hidden),
+            &disc_tensors(net.obs_dim + net.act_dim, hidden),
             DISC_HEAD,
             1.0,
             rng,
@@ -124,7 +111,7 @@ impl DiscriminatorNet {
     }
 
     /// The input tensor `[n, obs+act]`: rows of `obs_norm` (already normalized) followed by the
-    /// clipped rows of `act`. The caller checked that both hold `n` whole rows.
+    /// rows of `act` through [`clip_action`] (NaN → 0, clipped to the range). The caller checked that both hold `n` whole rows.
     pub fn input(&self, obs_norm: &[f32], act: &[f32], n: usize) -> Result<Tensor, DiscError> {
         let width = self.obs_dim + self.act_dim;
         let mut x = Vec::with_capacity(n * width);
@@ -137,7 +124,7 @@ impl DiscriminatorNet {
             x.extend(
                 a.iter()
                     .zip(self.act_low.iter().zip(&self.act_high))
-                    .map(|(&v, (&lo, &hi))| if v.is_nan() { 0.0 } else { v.clamp(lo, hi) }),
+                    .map(|(&v, (&lo, &hi))| clip_action(v, lo, hi)),
             );
         }
         Ok(Tensor::from_vec(x, (n, width), &Device::Cpu)?)
@@ -166,7 +153,10 @@ impl DiscriminatorNet {
         let (logits, acts) = self.forward_hidden(x)?;
         let b = x.dim(0)?;
         // g: ∂logit/∂h_last, [B, h_last].
-        let mut g = self.head.weight.broadcast_as((b, self.head.weight.dim(1)?))?;
+        let mut g = self
+            .head
+            .weight
+            .broadcast_as((b, self.head.weight.dim(1)?))?;
         for (layer, h) in self.hidden.iter().zip(&acts).rev() {
             // Through tanh (1 − h²), then through the layer's weight [out, in].
             let dpre = (g * (1.0 - h.sqr()?)?)?;

@@ -1,11 +1,14 @@
 //! [`Discriminator`]: the trainable GAIL discriminator and its data.
 
 use candle_core::{DType, Device, Tensor};
-use candle_nn::{AdamW, Optimizer, ParamsAdamW, VarMap};
+use candle_nn::VarMap;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use trgail_proto::nets::{ObsNormalizer, DEFAULT_OBS_CLIP};
+use trgail_proto::nets::{
+    varmap_to_bytes, Adam, ObsNormalizer, DEFAULT_OBS_CLIP, MAX_HIDDEN_LAYERS, MAX_HIDDEN_WIDTH,
+};
+use trgail_proto::{DiscriminatorSnapshot, Header, MAX_ACT_DIM, MAX_OBS_DIM};
 
 use crate::buffer::Transitions;
 use crate::error::DiscError;
@@ -21,8 +24,11 @@ pub struct DiscConfig {
     pub act_low: Vec<f32>,
     /// Upper action bound per dimension.
     pub act_high: Vec<f32>,
-    /// AdamW learning rate (no weight decay).
+    /// Adam learning rate (constant).
     pub lr: f64,
+    /// The global gradient norm is clipped to this before each Adam step (> 0).
+    #[serde(default = "default_max_grad_norm")]
+    pub max_grad_norm: f64,
     /// Rows per training step: half expert, half agent.
     pub batch: usize,
     /// Hidden widths.
@@ -39,6 +45,14 @@ pub struct DiscConfig {
     pub seed: u64,
 }
 
+/// Adam ε of the discriminator (torch's and candle's default).
+pub const DISC_ADAM_EPS: f64 = 1e-8;
+
+/// [`DiscConfig::max_grad_norm`]'s default.
+fn default_max_grad_norm() -> f64 {
+    10.0
+}
+
 impl Default for DiscConfig {
     fn default() -> Self {
         Self {
@@ -46,6 +60,7 @@ impl Default for DiscConfig {
             act_low: vec![-1.0; 7],
             act_high: vec![1.0; 7],
             lr: 3e-4,
+            max_grad_norm: default_max_grad_norm(),
             batch: 256,
             hidden: vec![64, 64],
             grad_penalty: 0.0,
@@ -54,6 +69,65 @@ impl Default for DiscConfig {
             obs_clip: DEFAULT_OBS_CLIP,
             seed: 0,
         }
+    }
+}
+
+impl DiscConfig {
+    /// Checks every field: widths within the wire protocol's bounds (so every snapshot
+    /// validates), a finite action range with `act_low <= act_high`, `batch >= 2`, positive
+    /// finite `lr`, `max_grad_norm` and `obs_clip`, non-negative finite regularizer weights.
+    pub fn validate(&self) -> Result<(), DiscError> {
+        let bad = |what: String| Err(DiscError::Config(what));
+        let act_dim = self.act_low.len();
+        if self.obs_dim == 0 || self.obs_dim > MAX_OBS_DIM as usize {
+            return bad(format!("obs_dim {} (1..={MAX_OBS_DIM})", self.obs_dim));
+        }
+        if act_dim == 0 || act_dim > MAX_ACT_DIM as usize || self.act_high.len() != act_dim {
+            return bad(format!(
+                "act_low has {act_dim} and act_high {} values (1..={MAX_ACT_DIM}, equal)",
+                self.act_high.len()
+            ));
+        }
+        let range_ok = self
+            .act_low
+            .iter()
+            .zip(&self.act_high)
+            .all(|(l, h)| l.is_finite() && h.is_finite() && l <= h);
+        if !range_ok {
+            return bad("act_low and act_high must be finite with act_low <= act_high".into());
+        }
+        let widths_ok = self.hidden.len() <= MAX_HIDDEN_LAYERS
+            && self
+                .hidden
+                .iter()
+                .all(|h| (1..=MAX_HIDDEN_WIDTH as usize).contains(h));
+        if self.hidden.is_empty() || !widths_ok {
+            return bad(format!(
+                "hidden {:?} (1..={MAX_HIDDEN_LAYERS} layers of 1..={MAX_HIDDEN_WIDTH})",
+                self.hidden
+            ));
+        }
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        let weight = |x: f64| x.is_finite() && x >= 0.0;
+        if self.batch < 2
+            || !positive(self.lr)
+            || !positive(self.max_grad_norm)
+            || !positive(f64::from(self.obs_clip))
+            || !weight(self.grad_penalty)
+            || !weight(self.entropy_bonus)
+        {
+            return bad(format!(
+                "batch {} (>= 2), lr {}, max_grad_norm {}, obs_clip {} (> 0), \
+                 grad_penalty {}, entropy_bonus {} (>= 0)",
+                self.batch,
+                self.lr,
+                self.max_grad_norm,
+                self.obs_clip,
+                self.grad_penalty,
+                self.entropy_bonus
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -74,15 +148,23 @@ pub struct Metrics {
 
 /// The GAIL discriminator: net, normalizer, optimizer and data.
 pub struct Discriminator {
-    varmap: VarMap,
+    pub(crate) varmap: VarMap,
     net: DiscriminatorNet,
-    obs_norm: ObsNormalizer,
-    opt: AdamW,
+    pub(crate) obs_norm: ObsNormalizer,
+    pub(crate) adam: Adam,
     expert: Transitions,
     agent: Transitions,
-    rng: ChaCha8Rng,
-    version: u64,
+    /// Draws the training batches; checkpoints save its exact position.
+    pub(crate) rng: ChaCha8Rng,
+    pub(crate) version: u64,
     cfg: DiscConfig,
+}
+
+/// Which data set rows go to.
+#[derive(Debug, Clone, Copy)]
+enum Set {
+    Expert,
+    Agent,
 }
 
 /// `softplus(x) = log(1 + eˣ)`, stably: `relu(x) + log(1 + e^{−|x|})`.
@@ -91,14 +173,10 @@ fn softplus(x: &Tensor) -> candle_core::Result<Tensor> {
 }
 
 impl Discriminator {
-    /// A freshly initialised discriminator.
+    /// A freshly initialised discriminator (the config is checked with
+    /// [`DiscConfig::validate`]).
     pub fn new(cfg: DiscConfig) -> Result<Self, DiscError> {
-        if cfg.batch < 2 || cfg.lr.is_nan() || cfg.lr <= 0.0 || cfg.grad_penalty < 0.0 || cfg.entropy_bonus < 0.0 {
-            return Err(DiscError::Config(format!(
-                "batch {} (≥ 2), lr {}, grad_penalty {}, entropy_bonus {} (≥ 0)",
-                cfg.batch, cfg.lr, cfg.grad_penalty, cfg.entropy_bonus
-            )));
-        }
+        cfg.validate()?;
         let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
         let mut varmap = VarMap::new();
         let net = DiscriminatorNet::init(
@@ -109,14 +187,11 @@ impl Discriminator {
             &cfg.hidden,
             &mut rng,
         )?;
-        let opt = AdamW::new(
-            varmap.all_vars(),
-            ParamsAdamW {
-                lr: cfg.lr,
-                weight_decay: 0.0,
-                ..Default::default()
-            },
-        )?;
+        let vars: Vec<_> = {
+            let data = varmap.data().lock().unwrap_or_else(|e| e.into_inner());
+            data.iter().map(|(k, v)| (k.clone(), v.clone())).collect()
+        };
+        let adam = Adam::new(vars, DISC_ADAM_EPS)?;
         let act_dim = net.act_dim();
         Ok(Self {
             obs_norm: ObsNormalizer::new(cfg.obs_dim, cfg.obs_clip),
@@ -124,7 +199,7 @@ impl Discriminator {
             agent: Transitions::new(cfg.obs_dim, act_dim, Some(cfg.agent_replay)),
             varmap,
             net,
-            opt,
+            adam,
             rng,
             version: 0,
             cfg,
@@ -146,25 +221,52 @@ impl Discriminator {
         Ok(n)
     }
 
-    /// Adds expert rows (kept for good) and merges their obs into the normalizer.
-    pub fn add_expert(&mut self, obs: &[f32], act: &[f32]) -> Result<(), DiscError> {
+    /// Checks `obs`/`act` (whole rows, finite obs; actions may hold anything, they are
+    /// clipped), then adds them to `set`, merging the obs into the normalizer if `merge`.
+    fn add(&mut self, set: Set, obs: &[f32], act: &[f32], merge: bool) -> Result<(), DiscError> {
         self.rows(obs, act)?;
-        self.obs_norm.update(obs);
-        self.expert.push(obs, act);
+        if let Some((index, &value)) = obs.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(DiscError::NonFinite { index, value });
+        }
+        if merge {
+            self.obs_norm.update(obs);
+        }
+        match set {
+            Set::Expert => self.expert.push(obs, act),
+            Set::Agent => self.agent.push(obs, act),
+        }
         Ok(())
+    }
+
+    /// Adds expert rows (kept for good) and merges their obs into the normalizer. Refused
+    /// (nothing added) unless both are whole rows and every obs is finite.
+    pub fn add_expert(&mut self, obs: &[f32], act: &[f32]) -> Result<(), DiscError> {
+        self.add(Set::Expert, obs, act, true)
     }
 
     /// Adds agent rows (only the last `agent_replay` are kept) and merges their obs into the
-    /// normalizer.
+    /// normalizer. Refused like [`Self::add_expert`].
     pub fn add_agent(&mut self, obs: &[f32], act: &[f32]) -> Result<(), DiscError> {
-        self.rows(obs, act)?;
-        self.obs_norm.update(obs);
-        self.agent.push(obs, act);
-        Ok(())
+        self.add(Set::Agent, obs, act, true)
     }
 
-    /// One AdamW step on a balanced batch (half expert, label 1; half agent, label 0) of BCE on
-    /// logits, minus the entropy bonus, plus the gradient penalty. Bumps [`Self::version`].
+    /// [`Self::add_expert`] without touching the normalizer: for rows whose obs the
+    /// normalizer already holds, such as demonstrations re-sent to a discriminator restored
+    /// from a checkpoint.
+    pub fn add_expert_without_norm(&mut self, obs: &[f32], act: &[f32]) -> Result<(), DiscError> {
+        self.add(Set::Expert, obs, act, false)
+    }
+
+    /// [`Self::add_agent`] without touching the normalizer (see
+    /// [`Self::add_expert_without_norm`]).
+    pub fn add_agent_without_norm(&mut self, obs: &[f32], act: &[f32]) -> Result<(), DiscError> {
+        self.add(Set::Agent, obs, act, false)
+    }
+
+    /// One Adam step (gradient norm clipped to `max_grad_norm`) on a balanced batch (half
+    /// expert, label 1; half agent, label 0) of BCE on logits, minus the entropy bonus, plus
+    /// the gradient penalty. Bumps [`Self::version`]. A non-finite gradient is refused
+    /// ([`DiscError::Net`]) with the weights and moments unchanged.
     pub fn train_step(&mut self) -> Result<Metrics, DiscError> {
         if self.expert.is_empty() {
             return Err(DiscError::Empty("expert"));
@@ -174,8 +276,10 @@ impl Discriminator {
         }
         let half = self.cfg.batch / 2;
         let (mut obs, mut act) = (Vec::new(), Vec::new());
-        self.expert.sample_into(half, &mut self.rng, &mut obs, &mut act);
-        self.agent.sample_into(half, &mut self.rng, &mut obs, &mut act);
+        self.expert
+            .sample_into(half, &mut self.rng, &mut obs, &mut act);
+        self.agent
+            .sample_into(half, &mut self.rng, &mut obs, &mut act);
         let n = 2 * half;
         let x = self.net.input(&self.obs_norm.normalized(&obs), &act, n)?;
         let labels: Vec<f32> = (0..n).map(|i| if i < half { 1.0 } else { 0.0 }).collect();
@@ -200,7 +304,9 @@ impl Discriminator {
             let gp = g.narrow(0, 0, half)?.sqr()?.sum(1)?.mean_all()?;
             loss = (loss + (gp * self.cfg.grad_penalty)?)?;
         }
-        self.opt.backward_step(&loss)?;
+        let grads = loss.backward()?;
+        self.adam
+            .step(&grads, self.cfg.lr, self.cfg.max_grad_norm)?;
         self.version += 1;
 
         let l: Vec<f32> = logits.to_vec1()?;
@@ -240,6 +346,31 @@ impl Discriminator {
             .collect())
     }
 
+    /// The current network as a [`DiscriminatorSnapshot`] stamped with `header`: version,
+    /// widths, safetensors bytes of every `disc.*` variable, the normalizer state and the action
+    /// range. Load it with [`DiscScorer::from_snapshot`](trgail_proto::nets::DiscScorer).
+    pub fn snapshot(&self, header: Header) -> Result<DiscriminatorSnapshot, DiscError> {
+        let narrow = |what: &str, v: usize| {
+            u32::try_from(v).map_err(|_| DiscError::Config(format!("{what} {v} exceeds u32")))
+        };
+        Ok(DiscriminatorSnapshot {
+            header,
+            version: self.version,
+            obs_dim: narrow("obs_dim", self.net.obs_dim())?,
+            act_dim: narrow("act_dim", self.net.act_dim())?,
+            hidden: self
+                .cfg
+                .hidden
+                .iter()
+                .map(|&h| narrow("hidden width", h))
+                .collect::<Result<_, _>>()?,
+            weights: varmap_to_bytes(&self.varmap)?,
+            obs_norm: self.obs_norm.state().clone(),
+            act_low: self.cfg.act_low.clone(),
+            act_high: self.cfg.act_high.clone(),
+        })
+    }
+
     /// Training steps taken so far.
     pub fn version(&self) -> u64 {
         self.version
@@ -258,6 +389,11 @@ impl Discriminator {
     /// The variables (`disc.*`), e.g. for `varmap_to_bytes`.
     pub fn varmap(&self) -> &VarMap {
         &self.varmap
+    }
+
+    /// The optimizer (its step count equals [`Self::version`]).
+    pub fn optimizer(&self) -> &Adam {
+        &self.adam
     }
 
     /// The network.

@@ -95,9 +95,29 @@ pub enum LearnerError {
         /// What is wrong.
         reason: String,
     },
+    /// The reward needs a discriminator snapshot and none has arrived (is the discriminator
+    /// service running, with the expert stream?).
+    #[error("the imitation reward needs a discriminator snapshot and none has arrived: is the discriminator (and the expert stream) running?")]
+    NoDiscriminator,
+    /// The discriminator snapshot could not score a fragment.
+    #[error("discriminator: {0}")]
+    Discriminator(String),
     /// The transport refused to carry a message (from a [`LearnerIo`](crate::LearnerIo)).
     #[error("transport: {0}")]
     Transport(String),
+    /// Behaviour-cloning demonstrations are unusable: empty, shaped unlike the learner's
+    /// observation and action widths, or holding NaN or infinite values.
+    #[error("demonstrations: {reason}")]
+    Demos {
+        /// What is wrong with them.
+        reason: String,
+    },
+    /// A [`Bc`](crate::Bc) was asked to train a learner other than the one it was built for.
+    #[error("behaviour cloning: {reason}")]
+    Bc {
+        /// What does not match.
+        reason: String,
+    },
     /// A checkpoint's weights file does not match its spec.
     #[error("{}: {source}", path.display())]
     CheckpointWeights {

@@ -24,29 +24,32 @@
 //! a default update of 16,384 samples measured ~45–50k samples/s with `RAYON_NUM_THREADS=1`
 //! against ~25k with 2 (2-core machine; `examples/bench_update.rs`).
 
-mod adam;
 mod batch;
+mod bc;
 mod checkpoint;
 mod config;
 mod error;
 mod gae;
+mod imitation;
 mod loss;
 mod ppo;
 mod reward;
 mod reward_scale;
 mod service;
 
-pub use adam::{Adam, BETA1, BETA2};
+pub use trgail_proto::nets::{Adam, BETA1, BETA2};
 pub use batch::{explained_variance, minibatch_ranges};
+pub use bc::{Bc, BcConfig, BcMetrics};
 pub use checkpoint::{CHECKPOINT_FORMAT, META_FILE, OPTIMIZER_FILE, POLICY_FILE, VALUE_FILE};
 pub use config::PpoConfig;
 pub use error::LearnerError;
 pub use gae::{gae, Advantages, Block};
+pub use imitation::{RewardComposer, RewardConfig, RewardStats, SUCCESS_WINDOW};
 pub use loss::{normalize_advantages, ppo_loss, LossCoefs, LossInputs, LossParts};
 pub use ppo::{Ppo, UpdateMetrics};
 pub use reward::{compose, softplus, IlSchedule, Psi, RewardParts};
 pub use reward_scale::RewardScaler;
 pub use service::{
-    Incoming, LagStats, LearnerIo, LearnerService, RewardKind, ServiceConfig, ServiceSummary,
+    BcPlan, Incoming, LagStats, LearnerIo, LearnerService, RewardKind, ServiceConfig, ServiceSummary,
     UpdateReport,
 };

@@ -22,10 +22,11 @@ use candle_nn::VarMap;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use trgail_proto::nets::{varmap_to_bytes, NetSpec, ObsNormalizer, PolicyNet, ValueNet};
+use trgail_proto::nets::{
+    varmap_to_bytes, Adam, NetError, NetSpec, ObsNormalizer, PolicyNet, ValueNet,
+};
 use trgail_proto::{Header, PolicySnapshot, RolloutFragment};
 
-use crate::adam::Adam;
 use crate::batch::{check_fragments, minibatch_ranges, permutation, Batch, BatchPrep};
 use crate::config::PpoConfig;
 use crate::error::LearnerError;
@@ -263,7 +264,9 @@ impl Ppo {
                     return Err(nonfinite("loss"));
                 }
                 let norm = match self.adam.step(&grads, lr, self.cfg.max_grad_norm) {
-                    Err(LearnerError::NonFinite { what, .. }) => return Err(nonfinite(what)),
+                    Err(NetError::NonFiniteGradNorm { .. }) => {
+                        return Err(nonfinite("gradient norm"))
+                    }
                     other => other?,
                 };
                 for (s, x) in sums.iter_mut().zip([

@@ -20,6 +20,7 @@ pub enum Psi {
     #[default]
     LogD,
     /// `−log(1 − D)`.
+    #[serde(rename = "neg-log-1m-d")]
     NegLog1mD,
     /// The logit.
     Logit,
@@ -58,8 +59,10 @@ impl FromStr for Psi {
 }
 
 /// How the imitation weight `w_il` changes during a run.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "lowercase", tag = "kind")]
+///
+/// In config files and JSON it is the command-line string: `"constant"`, `"linear:0.2"`,
+/// `"adaptive"`.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum IlSchedule {
     /// `w_il` throughout.
     #[default]
@@ -111,6 +114,29 @@ impl fmt::Display for IlSchedule {
             IlSchedule::Linear { end } => write!(f, "linear:{end}"),
             IlSchedule::Adaptive => f.write_str("adaptive"),
         }
+    }
+}
+
+impl Serialize for IlSchedule {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+impl<'de> Deserialize<'de> for IlSchedule {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        s.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+impl fmt::Display for Psi {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Psi::LogD => "log-d",
+            Psi::NegLog1mD => "neg-log-1m-d",
+            Psi::Logit => "logit",
+        })
     }
 }
 
@@ -192,5 +218,17 @@ mod tests {
         assert!("cosine".parse::<IlSchedule>().is_err());
         assert_eq!(lin.to_string(), "linear:0.2");
         assert_eq!("logit".parse::<Psi>(), Ok(Psi::Logit));
+    }
+
+    #[test]
+    fn schedule_and_psi_serialize_as_their_flags() {
+        let lin = IlSchedule::Linear { end: 0.25 };
+        assert_eq!(serde_json::to_string(&lin).unwrap(), "\"linear:0.25\"");
+        assert_eq!(serde_json::from_str::<IlSchedule>("\"adaptive\"").unwrap(), IlSchedule::Adaptive);
+        assert!(serde_json::from_str::<IlSchedule>("\"linear:\"").is_err());
+        for p in [Psi::LogD, Psi::NegLog1mD, Psi::Logit] {
+            assert_eq!(p.to_string().parse::<Psi>(), Ok(p));
+            assert_eq!(serde_json::to_string(&p).unwrap(), format!("\"{p}\""));
+        }
     }
 }

@@ -4,16 +4,16 @@
 //!
 //! Transport-agnostic: all I/O goes through [`LearnerIo`].
 
-use crate::{LearnerError, Ppo, UpdateMetrics};
+use crate::imitation::{RewardComposer, RewardConfig, RewardStats};
+use crate::{Bc, BcConfig, BcMetrics, LearnerError, Ppo, UpdateMetrics};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
-use trgail_proto::{Header, PolicySnapshot, RolloutFragment};
+use trgail_proto::{DiscriminatorSnapshot, Header, PolicySnapshot, RolloutFragment};
 
-/// Which reward the learner optimizes (reward composition with a
-/// discriminator comes with the discriminator service).
+/// Which environment reward is the learner's `r_task`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum RewardKind {
@@ -49,6 +49,27 @@ pub trait LearnerIo {
     fn publish_snapshot(&mut self, snapshot: PolicySnapshot) -> Result<(), String>;
     /// Receives the report of every update.
     fn report(&mut self, report: &UpdateReport);
+    /// The newest discriminator snapshot that arrived since the last call, if any (for the
+    /// imitation reward; transports without a discriminator return None).
+    fn poll_disc(&mut self) -> Option<DiscriminatorSnapshot> {
+        None
+    }
+}
+
+/// Behaviour cloning before (or instead of) PPO.
+#[derive(Debug, Clone)]
+pub struct BcPlan {
+    /// BC's settings.
+    pub cfg: BcConfig,
+    /// Demonstration observations, `[n, obs_dim]` row-major.
+    pub obs: Vec<f32>,
+    /// Demonstration actions, `[n, act_dim]`.
+    pub act: Vec<f32>,
+    /// `true`: BC only; the BC steps are split into `rounds`, each followed by one round of
+    /// actor fragments that only evaluate the new policy. `false`: BC pretraining, then PPO.
+    pub only: bool,
+    /// Evaluation rounds of a BC-only run.
+    pub rounds: usize,
 }
 
 /// Settings of the loop (PPO's own settings live in `PpoConfig`).
@@ -61,7 +82,11 @@ pub struct ServiceConfig {
     /// Accept fragments at most this many versions old (0 = synchronous).
     pub max_policy_lag: u64,
     /// Reward to optimize.
-    pub reward: RewardKind,
+    pub reward: RewardConfig,
+    /// Behaviour cloning, if any.
+    pub bc: Option<BcPlan>,
+    /// How long an update waits for the first discriminator snapshot before giving up.
+    pub disc_wait: Duration,
     /// Checkpoint every this many updates (0 = only at the end).
     pub checkpoint_every: u64,
     /// Where checkpoints go (`<dir>/latest` and `<dir>/v<version>`); None = no checkpoints.
@@ -92,8 +117,12 @@ pub struct UpdateReport {
     pub wall_s: f64,
     /// Env steps consumed per second since the start.
     pub env_steps_per_s: f64,
-    /// PPO's numbers.
-    pub ppo: UpdateMetrics,
+    /// PPO's numbers (None for a behaviour-cloning round).
+    pub ppo: Option<UpdateMetrics>,
+    /// Behaviour cloning's numbers (None for a PPO update).
+    pub bc: Option<BcMetrics>,
+    /// The two parts of the reward.
+    pub reward: RewardStats,
     /// Version lag of the fragments used.
     pub lag: LagStats,
     /// Fragments dropped for being older than the lag bound, so far.
@@ -127,14 +156,25 @@ pub struct ServiceSummary {
 pub struct LearnerService {
     ppo: Ppo,
     cfg: ServiceConfig,
+    composer: RewardComposer,
     rejected: BTreeMap<String, u64>,
     stale: u64,
+}
+
+/// Per-run counters of [`LearnerService::run`].
+struct RunState {
+    start: Instant,
+    steps_at_start: u64,
+    updates: u64,
+    last_input: Instant,
+    idle_stop: bool,
 }
 
 impl LearnerService {
     /// A loop over `ppo` (new or resumed from a checkpoint).
     pub fn new(ppo: Ppo, cfg: ServiceConfig) -> LearnerService {
         LearnerService {
+            composer: RewardComposer::new(cfg.reward.clone()),
             ppo,
             cfg,
             rejected: BTreeMap::new(),
@@ -147,66 +187,171 @@ impl LearnerService {
         &self.ppo
     }
 
-    /// Runs until `total_steps` are consumed, `stop` is set, or input stops.
+    /// Runs until `total_steps` are consumed, `stop` is set, or input stops. With a
+    /// [`BcPlan`], behaviour cloning comes first (and, for a BC-only plan, is all there is).
     pub fn run(&mut self, io: &mut dyn LearnerIo, stop: &AtomicBool) -> Result<ServiceSummary, LearnerError> {
-        let start = Instant::now();
-        let steps_at_start = self.ppo.env_steps();
-        self.publish(io)?;
-        let mut pending: Vec<RolloutFragment> = Vec::new();
-        let mut samples = 0usize;
-        let mut updates = 0u64;
-        let mut last_input = Instant::now();
-        let mut idle_stop = false;
-        while self.ppo.env_steps() < self.cfg.total_steps && !stop.load(Ordering::Relaxed) {
-            let Some(item) = io.recv(Duration::from_millis(50)) else {
-                if last_input.elapsed() > self.cfg.idle_timeout {
-                    tracing::warn!("no rollout fragment for {:?}: stopping", self.cfg.idle_timeout);
-                    idle_stop = true;
-                    break;
-                }
-                continue;
-            };
-            last_input = Instant::now();
-            let f = match item {
-                Incoming::Rejected { source, reason } => {
-                    self.reject(source, &reason);
-                    continue;
-                }
-                Incoming::Fragment(f) => f,
-            };
-            if let Err(reason) = self.check(&f) {
-                self.reject(f.header.sender.clone(), &reason);
-                continue;
+        let mut st = RunState {
+            start: Instant::now(),
+            steps_at_start: self.ppo.env_steps(),
+            updates: 0,
+            last_input: Instant::now(),
+            idle_stop: false,
+        };
+        let bc_only = match self.cfg.bc.take() {
+            Some(plan) => {
+                let only = plan.only;
+                self.behaviour_clone(plan, io, stop, &mut st)?;
+                only
             }
-            if self.ppo.version() - f.policy_version > self.cfg.max_policy_lag {
-                self.stale += 1;
-                continue;
-            }
-            samples += f.transitions();
-            pending.push(f);
-            if samples >= self.cfg.steps_per_update {
-                let report = self.update(&pending, start, steps_at_start)?;
-                updates += 1;
-                pending.clear();
-                samples = 0;
-                self.publish(io)?;
-                io.report(&report);
-                if self.cfg.checkpoint_every > 0 && updates.is_multiple_of(self.cfg.checkpoint_every) {
-                    self.checkpoint()?;
-                }
-            }
+            None => false,
+        };
+        if !bc_only {
+            self.ppo_loop(io, stop, &mut st)?;
         }
         self.checkpoint()?;
         Ok(ServiceSummary {
             version: self.ppo.version(),
             env_steps: self.ppo.env_steps(),
-            run_env_steps: self.ppo.env_steps() - steps_at_start,
-            updates,
-            wall_s: start.elapsed().as_secs_f64(),
+            run_env_steps: self.ppo.env_steps() - st.steps_at_start,
+            updates: st.updates,
+            wall_s: st.start.elapsed().as_secs_f64(),
             rejected: self.rejected.clone(),
             stale_dropped: self.stale,
-            idle_stop,
+            idle_stop: st.idle_stop,
         })
+    }
+
+    /// PPO updates until the step budget is used.
+    fn ppo_loop(&mut self, io: &mut dyn LearnerIo, stop: &AtomicBool, st: &mut RunState) -> Result<(), LearnerError> {
+        self.publish(io)?;
+        let mut pending: Vec<RolloutFragment> = Vec::new();
+        let mut samples = 0usize;
+        while self.ppo.env_steps() < self.cfg.total_steps && !stop.load(Ordering::Relaxed) {
+            let Some(f) = self.next_fragment(io, st) else {
+                if st.idle_stop {
+                    break;
+                }
+                continue;
+            };
+            samples += f.transitions();
+            pending.push(f);
+            if samples >= self.cfg.steps_per_update {
+                self.await_discriminator(io, stop)?;
+                let report = self.update(&pending, st)?;
+                pending.clear();
+                samples = 0;
+                self.after_update(io, &report, st)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Publishes, reports and checkpoints after an update.
+    fn after_update(&mut self, io: &mut dyn LearnerIo, report: &UpdateReport, st: &mut RunState) -> Result<(), LearnerError> {
+        st.updates += 1;
+        self.publish(io)?;
+        io.report(report);
+        if self.cfg.checkpoint_every > 0 && st.updates.is_multiple_of(self.cfg.checkpoint_every) {
+            self.checkpoint()?;
+        }
+        Ok(())
+    }
+
+    /// The next acceptable fragment, or None after 50 ms without one (setting
+    /// `st.idle_stop` once input has been missing for the idle timeout). Rejected and stale
+    /// input is counted here.
+    fn next_fragment(&mut self, io: &mut dyn LearnerIo, st: &mut RunState) -> Option<RolloutFragment> {
+        self.take_disc(io);
+        let Some(item) = io.recv(Duration::from_millis(50)) else {
+            if st.last_input.elapsed() > self.cfg.idle_timeout {
+                tracing::warn!("no rollout fragment for {:?}: stopping", self.cfg.idle_timeout);
+                st.idle_stop = true;
+            }
+            return None;
+        };
+        st.last_input = Instant::now();
+        let f = match item {
+            Incoming::Rejected { source, reason } => {
+                self.reject(source, &reason);
+                return None;
+            }
+            Incoming::Fragment(f) => f,
+        };
+        if let Err(reason) = self.check(&f) {
+            self.reject(f.header.sender.clone(), &reason);
+            return None;
+        }
+        if self.ppo.version() - f.policy_version > self.cfg.max_policy_lag {
+            self.stale += 1;
+            return None;
+        }
+        Some(f)
+    }
+
+    /// Takes the newest discriminator snapshot from the transport, if any.
+    fn take_disc(&mut self, io: &mut dyn LearnerIo) {
+        if !self.cfg.reward.uses_discriminator() {
+            return;
+        }
+        while let Some(snap) = io.poll_disc() {
+            let spec = self.ppo.spec();
+            let (od, ad) = (spec.obs_dim, spec.act_dim);
+            if let Err(reason) = self.composer.offer(&snap, od, ad) {
+                self.reject(snap.header.sender.clone(), &reason);
+            }
+        }
+    }
+
+    /// Waits until the reward can be composed (the first discriminator snapshot).
+    fn await_discriminator(&mut self, io: &mut dyn LearnerIo, stop: &AtomicBool) -> Result<(), LearnerError> {
+        let t = Instant::now();
+        let mut warned = false;
+        while !self.composer.ready() {
+            if stop.load(Ordering::Relaxed) {
+                return Ok(());
+            }
+            if t.elapsed() > self.cfg.disc_wait {
+                return Err(LearnerError::NoDiscriminator);
+            }
+            if !warned && t.elapsed() > Duration::from_secs(5) {
+                tracing::warn!("waiting for the first discriminator snapshot (is the discriminator service running?)");
+                warned = true;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+            self.take_disc(io);
+        }
+        Ok(())
+    }
+
+    /// Behaviour cloning: all steps at once before PPO, or (BC only) in rounds, each
+    /// followed by one round of fragments from the new policy as its evaluation.
+    fn behaviour_clone(&mut self, plan: BcPlan, io: &mut dyn LearnerIo, stop: &AtomicBool, st: &mut RunState) -> Result<(), LearnerError> {
+        let mut bc = Bc::new(plan.cfg, &mut self.ppo, &plan.obs, &plan.act)?;
+        if !plan.only {
+            let m = bc.train(&mut self.ppo, bc.total())?;
+            tracing::info!(nll = m.nll, mse = m.mse, "behaviour cloning done: {} steps in {:.1} s", m.steps, m.seconds);
+            return Ok(());
+        }
+        let per_round = bc.total().div_ceil(plan.rounds.max(1)).max(1);
+        while !bc.finished() && !stop.load(Ordering::Relaxed) {
+            let m = bc.train(&mut self.ppo, per_round)?;
+            self.publish(io)?;
+            // Evaluation: one round of fragments of this version.
+            let (mut samples, version) = (0usize, self.ppo.version());
+            while samples < self.cfg.steps_per_update && !stop.load(Ordering::Relaxed) {
+                match self.next_fragment(io, st) {
+                    Some(f) if f.policy_version == version => samples += f.transitions(),
+                    Some(_) => {}
+                    None if st.idle_stop => return Ok(()),
+                    None => {}
+                }
+            }
+            self.ppo.add_env_steps(samples as u64);
+            let report = self.report(None, Some(m), RewardStats::default(), LagStats::default(), st);
+            st.updates += 1;
+            io.report(&report);
+        }
+        Ok(())
     }
 
     fn publish(&mut self, io: &mut dyn LearnerIo) -> Result<(), LearnerError> {
@@ -241,7 +386,7 @@ impl LearnerService {
         }
     }
 
-    fn update(&mut self, batch: &[RolloutFragment], start: Instant, steps_at_start: u64) -> Result<UpdateReport, LearnerError> {
+    fn update(&mut self, batch: &[RolloutFragment], st: &RunState) -> Result<UpdateReport, LearnerError> {
         let version = self.ppo.version();
         let lags: Vec<u64> = batch.iter().map(|f| version - f.policy_version).collect();
         let lag = LagStats {
@@ -249,33 +394,37 @@ impl LearnerService {
             mean: lags.iter().sum::<u64>() as f64 / lags.len().max(1) as f64,
             max: lags.iter().copied().max().unwrap_or(0),
         };
-        let rewards: Vec<Vec<f32>> = batch
-            .iter()
-            .map(|f| match self.cfg.reward {
-                RewardKind::Dense => f.dense_reward.clone(),
-                RewardKind::Task => f.task_reward.clone(),
-            })
-            .collect();
         let n: usize = batch.iter().map(|f| f.transitions()).sum();
+        let progress = ((self.ppo.env_steps() + n as u64) as f64 / self.cfg.total_steps.max(1) as f64).min(1.0);
+        let (rewards, stats) = self.composer.rewards(batch, progress)?;
         self.ppo.add_env_steps(n as u64);
-        let progress = (self.ppo.env_steps() as f64 / self.cfg.total_steps.max(1) as f64).min(1.0);
         let ppo = self.ppo.update(batch, &rewards, progress)?;
-        let wall_s = start.elapsed().as_secs_f64();
-        Ok(UpdateReport {
+        Ok(self.report(Some(ppo), None, stats, lag, st))
+    }
+
+    fn report(&self, ppo: Option<UpdateMetrics>, bc: Option<BcMetrics>, reward: RewardStats, lag: LagStats, st: &RunState) -> UpdateReport {
+        let wall_s = st.start.elapsed().as_secs_f64();
+        UpdateReport {
             version: self.ppo.version(),
             env_steps: self.ppo.env_steps(),
             wall_s,
-            env_steps_per_s: (self.ppo.env_steps() - steps_at_start) as f64 / wall_s.max(1e-9),
+            env_steps_per_s: (self.ppo.env_steps() - st.steps_at_start) as f64 / wall_s.max(1e-9),
             ppo,
+            bc,
+            reward,
             lag,
             stale_dropped: self.stale,
             rejected: self.rejected.clone(),
-        })
+        }
     }
 
     fn checkpoint(&self) -> Result<(), LearnerError> {
         let Some(dir) = &self.cfg.checkpoint_dir else { return Ok(()) };
-        let meta = serde_json::json!({ "reward": self.cfg.reward, "max_policy_lag": self.cfg.max_policy_lag });
+        let r = &self.cfg.reward;
+        let meta = serde_json::json!({
+            "reward": r.base, "w_task": r.w_task, "w_il": r.w_il, "psi": r.psi, "schedule": r.schedule,
+            "max_policy_lag": self.cfg.max_policy_lag,
+        });
         self.ppo.save_checkpoint(&dir.join("latest"), meta)
     }
 }

@@ -55,6 +55,7 @@
 //! `nets::random_policy_weights`) for tests in other crates.
 
 mod codec;
+mod disc_metrics;
 mod disc_snapshot;
 mod episode;
 mod expert;
@@ -81,4 +82,5 @@ pub use message::{kind, AnyMessage, Message};
 pub use snapshot::PolicySnapshot;
 pub use expert::ExpertBatch;
 pub use disc_snapshot::DiscriminatorSnapshot;
+pub use disc_metrics::{DiscMetrics, DISC_METRICS_ROLE};
 pub use validate::check_finite;

@@ -1,9 +1,13 @@
 //! Command-line definitions (clap derive). Every flag has help text a
 //! newcomer can follow; defaults equal the well-known values.
 
+mod experiment;
 mod train;
 
-pub use train::{ActorArgs, EvalArgs, LearnerArgs, TrainArgs, TrainOverrides};
+pub use train::{
+    ActorArgs, DiscriminatorArgs, EvalArgs, ExpertStreamArgs, LearnerArgs, TrainArgs, TrainOverrides,
+};
+pub use experiment::{ExperimentCommand, PaperArgs};
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
@@ -31,6 +35,11 @@ pub enum Command {
     Learner(LearnerArgs),
     /// Run one actor role: environments + policy inference, publishing rollouts.
     Actor(ActorArgs),
+    /// Run the discriminator role: trains D(s, a) on the agent and expert streams and
+    /// publishes versioned snapshots for the learner's imitation reward.
+    Discriminator(DiscriminatorArgs),
+    /// Publish demonstration trajectories on the expert stream (late joiners get all).
+    ExpertStream(ExpertStreamArgs),
     /// Evaluate a saved policy on a task (deterministic by default).
     Eval(EvalArgs),
     /// A zenoh router (for multi-host runs and docker compose): routes until killed.
@@ -55,6 +64,9 @@ pub enum Command {
     /// Inspect MCAP logs.
     #[command(subcommand)]
     Log(LogCommand),
+    /// Run the paper's experiment grid and write its table.
+    #[command(subcommand)]
+    Experiment(ExperimentCommand),
 }
 
 /// `trgail record`
@@ -228,6 +240,10 @@ pub struct BenchTrainArgs {
     /// Task: pusher, striker or thrower.
     #[arg(long, value_parser = parse_task, default_value = "pusher")]
     pub task: Task,
+    /// Algorithm; anything but ppo is also compared with a PPO run of the same length
+    /// (`ratio_vs_ppo`).
+    #[arg(long, default_value = "ppo", value_parser = |s: &str| s.parse::<crate::config::Algo>())]
+    pub algo: crate::config::Algo,
     /// Seconds of training (and again of the no-learning baseline).
     #[arg(long, default_value_t = 20.0, value_parser = parse_seconds)]
     pub seconds: f64,

@@ -6,7 +6,7 @@ use crate::transport::ZenohArgs;
 use clap::Args;
 use std::path::PathBuf;
 use trgail_actor::Task;
-use trgail_learner::RewardKind;
+use trgail_learner::{IlSchedule, Psi, RewardKind};
 
 /// Training settings that may come from `--config FILE` and be overridden here.
 /// Unset flags keep the file's value (or the default).
@@ -21,12 +21,46 @@ pub struct TrainOverrides {
     /// Load this MJCF file instead of the embedded model.
     #[arg(long, value_name = "PATH")]
     pub model: Option<PathBuf>,
-    /// Algorithm [default: ppo].
-    #[arg(long, value_enum)]
+    /// Algorithm: trgail (task + imitation reward), gail (imitation only), ppo (task reward
+    /// only), bc (behaviour cloning), bc+ppo (BC, then PPO) [default: trgail].
+    #[arg(long, value_parser = parse_algo)]
     pub algo: Option<Algo>,
-    /// Reward: dense (shaped, for experts) or task (binary achievement) [default: dense].
+    /// The environment reward used as r_task: task (binary achievement, the paper's) or dense
+    /// (shaped; for training experts with --algo ppo) [default: task].
     #[arg(long, value_parser = parse_reward)]
     pub reward: Option<RewardKind>,
+    /// Demonstrations (MCAP of ExpertBatch, e.g. from `trgail expert record`) [default: the
+    /// shipped demos of the task].
+    #[arg(long, value_name = "FILE")]
+    pub demos: Option<PathBuf>,
+    /// Use the first K demonstration trajectories [default: 1].
+    #[arg(long, value_name = "K")]
+    pub trajectories: Option<usize>,
+    /// Weight of the task reward [default: 1].
+    #[arg(long)]
+    pub w_task: Option<f64>,
+    /// Weight of the imitation reward ψ(D) [default: 1].
+    #[arg(long)]
+    pub w_il: Option<f64>,
+    /// How w_il changes: constant, linear:END (to END at the end of the run) or adaptive
+    /// (w_il·(1 − task success rate)) [default: constant].
+    #[arg(long, value_name = "SCHEDULE")]
+    pub il_schedule: Option<IlSchedule>,
+    /// ψ of D: log-d (the paper's log D), neg-log-1m-d (−log(1−D)) or logit [default: log-d].
+    #[arg(long)]
+    pub psi: Option<Psi>,
+    /// Discriminator learning rate [default: 3e-4].
+    #[arg(long)]
+    pub disc_lr: Option<f64>,
+    /// Discriminator gradient-penalty weight (0 = off) [default: 0].
+    #[arg(long)]
+    pub grad_penalty: Option<f64>,
+    /// Discriminator entropy-bonus weight (0 = off) [default: 0].
+    #[arg(long)]
+    pub disc_entropy: Option<f64>,
+    /// Behaviour-cloning gradient steps (bc, bc+ppo) [default: 2000].
+    #[arg(long)]
+    pub bc_steps: Option<usize>,
     /// Env steps to consume in total [default: 1000000].
     #[arg(long)]
     pub steps: Option<u64>,
@@ -71,6 +105,18 @@ impl TrainOverrides {
         }
         set(&mut c.algo, self.algo);
         set(&mut c.reward, self.reward);
+        if let Some(d) = &self.demos {
+            c.demos = Some(d.clone());
+        }
+        set(&mut c.trajectories, self.trajectories);
+        set(&mut c.imitation.w_task, self.w_task);
+        set(&mut c.imitation.w_il, self.w_il);
+        set(&mut c.imitation.schedule, self.il_schedule);
+        set(&mut c.imitation.psi, self.psi);
+        set(&mut c.disc.lr, self.disc_lr);
+        set(&mut c.disc.grad_penalty, self.grad_penalty);
+        set(&mut c.disc.entropy_bonus, self.disc_entropy);
+        set(&mut c.bc.steps, self.bc_steps);
         set(&mut c.steps, self.steps);
         set(&mut c.fragment_steps, self.fragment_steps);
         set(&mut c.steps_per_update, self.steps_per_update);
@@ -88,6 +134,10 @@ fn set<T>(slot: &mut T, v: Option<T>) {
     if let Some(v) = v {
         *slot = v;
     }
+}
+
+fn parse_algo(s: &str) -> Result<Algo, String> {
+    s.parse()
 }
 
 fn parse_reward(s: &str) -> Result<RewardKind, String> {
@@ -144,6 +194,53 @@ pub struct LearnerArgs {
     /// Stop when no fragment arrived for this many seconds.
     #[arg(long, default_value_t = 120.0, value_parser = super::parse_seconds)]
     pub idle_timeout: f64,
+}
+
+/// `trgail discriminator`
+#[derive(Debug, Args)]
+pub struct DiscriminatorArgs {
+    #[command(flatten)]
+    pub zenoh: ZenohArgs,
+    /// Training settings (the [disc] section and task of a config file, or flags).
+    #[command(flatten)]
+    pub settings: TrainOverrides,
+    /// Run directory: checkpoints go to D/disc/latest.
+    #[arg(long, value_name = "DIR")]
+    pub run_dir: Option<PathBuf>,
+    /// Continue from a discriminator checkpoint (e.g. D/disc/latest).
+    #[arg(long, value_name = "DIR")]
+    pub resume: Option<PathBuf>,
+    /// Publish a snapshot every this many training steps [default: 8].
+    #[arg(long)]
+    pub publish_every: Option<u64>,
+    /// Stop when no input arrived for this many seconds.
+    #[arg(long, default_value_t = 120.0, value_parser = super::parse_seconds)]
+    pub idle_timeout: f64,
+    /// Stop when no learner is alive for this many seconds (after having seen one).
+    #[arg(long, default_value_t = 10.0, value_parser = super::parse_seconds)]
+    pub learner_timeout: f64,
+}
+
+/// `trgail expert-stream`
+#[derive(Debug, Args)]
+pub struct ExpertStreamArgs {
+    #[command(flatten)]
+    pub zenoh: ZenohArgs,
+    /// The run's task: a demonstrations file of another task is refused.
+    #[arg(long, value_parser = parse_task, default_value = "pusher")]
+    pub task: Task,
+    /// Demonstrations file (MCAP of ExpertBatch) [default: the shipped demos of --task].
+    #[arg(long, value_name = "FILE")]
+    pub demos: Option<PathBuf>,
+    /// Publish the first K trajectories.
+    #[arg(long, value_name = "K", default_value_t = 1)]
+    pub trajectories: usize,
+    /// Stop after this many seconds (default: until the learner is gone, or killed).
+    #[arg(long, value_parser = super::parse_seconds)]
+    pub seconds: Option<f64>,
+    /// Stop when no learner is alive for this many seconds (after having seen one).
+    #[arg(long, default_value_t = 10.0, value_parser = super::parse_seconds)]
+    pub learner_timeout: f64,
 }
 
 /// `trgail actor`

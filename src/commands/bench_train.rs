@@ -1,12 +1,15 @@
-//! `trgail bench train`: PPO end to end over zenoh against its own no-learning limit.
+//! `trgail bench train`: training end to end over zenoh against its own no-learning limit
+//! and, for an imitation algorithm, against PPO.
 //!
-//! Two measurements in the same run:
+//! Measurements in the same run:
 //! - **end to end**: the embedded training (learner + actors, each with its
 //!   own zenoh session on loopback) for `--seconds`; `env_steps_per_s` counts
 //!   the env steps the learner consumed;
 //! - **pure env**: the same actors (same envs, threads and policy inference
 //!   with the initial snapshot), stepping for `--seconds` with no learning
-//!   and no transport.
+//!   and no transport;
+//! - with `--algo trgail|gail|bc+ppo`: the same end-to-end run with `--algo ppo` as the
+//!   baseline, and `ratio_vs_ppo` (the discriminator must not be the bottleneck).
 //!
 //! The JSON also shows where the time went: the learner's update seconds and
 //! the actors' inference / env stepping / publishing / waiting seconds.
@@ -14,7 +17,7 @@
 use super::print_json;
 use super::train::train_embedded;
 use crate::cli::BenchTrainArgs;
-use crate::config::TrainConfig;
+use crate::config::{Algo, TrainConfig};
 use serde_json::json;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
@@ -28,6 +31,7 @@ use trgail_proto::Header;
 /// Runs both measurements and prints them.
 pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
     let cfg = TrainConfig {
+        algo: args.algo,
         task: args.task.name().into(),
         steps: u64::MAX / 2,
         actors: args.actors,
@@ -48,21 +52,21 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
         }
     };
     let pure = pure_env_steps_per_s(&cfg, args.seconds)?;
-    let stop = Arc::new(AtomicBool::new(false));
-    let timer = {
-        let (stop, secs) = (stop.clone(), args.seconds);
-        std::thread::spawn(move || {
-            std::thread::sleep(Duration::from_secs_f64(secs));
-            stop.store(true, Ordering::Relaxed);
-        })
-    };
-    let summary = train_embedded(&cfg, &run_dir, None, false, stop)?;
-    let _ = timer.join();
+    let summary = timed_run(&cfg, &run_dir, args.seconds)?;
     let e2e = summary["env_steps_per_s"].as_f64().unwrap_or(0.0);
     let update_s = update_seconds(&run_dir.join("metrics.csv"));
     let wall = summary["wall_s"].as_f64().unwrap_or(0.0);
-    let v = json!({
+    let baseline = if cfg.algo == Algo::Ppo {
+        None
+    } else {
+        let ppo_cfg = TrainConfig { algo: Algo::Ppo, ..cfg.clone() };
+        let s = timed_run(&ppo_cfg, &run_dir.join("ppo-baseline"), args.seconds)?;
+        Some(s["env_steps_per_s"].as_f64().unwrap_or(0.0))
+    };
+    let disc = &summary["discriminator"];
+    let mut v = json!({
         "task": args.task.name(),
+        "algo": cfg.algo.name(),
         "actors": args.actors,
         "envs_per_actor": args.envs_per_actor,
         "fragment_steps": args.fragment_steps,
@@ -78,13 +82,33 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
             "learner_update_s": update_s,
             "learner_update_share": update_s / wall.max(1e-9),
             "actors": summary["actors"],
+            "discriminator": disc,
         },
     });
+    if let Some(ppo) = baseline {
+        v["ppo_env_steps_per_s"] = json!(ppo);
+        v["ratio_vs_ppo"] = json!(e2e / ppo.max(1e-9));
+    }
     if args.json {
         return print_json(&v);
     }
     println!("{}", serde_json::to_string_pretty(&v)?);
     Ok(())
+}
+
+/// The embedded training of `cfg`, stopped after `seconds`.
+fn timed_run(cfg: &TrainConfig, run_dir: &std::path::Path, seconds: f64) -> anyhow::Result<serde_json::Value> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let timer = {
+        let stop = stop.clone();
+        std::thread::spawn(move || {
+            std::thread::sleep(Duration::from_secs_f64(seconds));
+            stop.store(true, Ordering::Relaxed);
+        })
+    };
+    let summary = train_embedded(cfg, run_dir, None, false, stop)?;
+    let _ = timer.join();
+    Ok(summary)
 }
 
 /// Sum of the learner's update seconds (the `update_s` column of metrics.csv).

@@ -4,6 +4,7 @@ mod bench_env;
 mod bench_record;
 mod bench_train;
 mod env;
+mod experiment;
 pub mod eval;
 mod expert;
 mod log_info;
@@ -29,6 +30,8 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Train(a) => train::train(&a),
         Command::Learner(a) => train::learner(&a),
         Command::Actor(a) => train::actor(&a),
+        Command::Discriminator(a) => train::discriminator(&a),
+        Command::ExpertStream(a) => train::expert_stream(&a),
         Command::Eval(a) => eval::run(&a),
         Command::Expert(ExpertCommand::Record(a)) => expert::record(&a),
         Command::Router(a) => router::run(&a),
@@ -36,6 +39,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Replay(a) => replay::run(&a),
         Command::Export(a) => export::run(&a),
         Command::Record(a) => record::run(&a),
+        Command::Experiment(crate::cli::ExperimentCommand::Paper(a)) => experiment::paper(&a),
         Command::Log(LogCommand::Info(a)) => log_info::run(&a),
         Command::Bench(BenchCommand::Record(a)) => bench_record::run(&a),
     }

@@ -1,9 +1,9 @@
 //! `trgail train`, `trgail learner`, `trgail actor`: the training roles,
 //! together in one process or each on its own.
 
-use crate::cli::{ActorArgs, LearnerArgs, TrainArgs};
+use crate::cli::{ActorArgs, DiscriminatorArgs, ExpertStreamArgs, LearnerArgs, TrainArgs};
 use crate::config::TrainConfig;
-use crate::run::{actor, learner::LearnerRole};
+use crate::run::{actor, discriminator::DiscRole, expert_stream::ExpertStream, learner::LearnerRole};
 use crate::transport::{free_port, ZenohArgs};
 use anyhow::Context;
 use std::path::PathBuf;
@@ -57,6 +57,11 @@ pub fn train_embedded(
         None
     };
     let tm = TaskModel::load(cfg.task.parse()?, cfg.model.as_deref())?;
+    let imitation = if cfg.algo.uses_discriminator() {
+        Some(start_imitation(cfg, &run, port, run_dir, resume, actors_stop.clone())?)
+    } else {
+        None
+    };
     let mut actors = Vec::new();
     for i in 0..cfg.actors {
         let id = format!("actor-{i}");
@@ -91,6 +96,16 @@ pub fn train_embedded(
     }
     let mut summary = result?;
     summary["actors"] = profile.into();
+    if let Some((expert, disc)) = imitation {
+        match disc.join() {
+            Ok(Ok(d)) => summary["discriminator"] = serde_json::to_value(&d)?,
+            Ok(Err(e)) => tracing::warn!("discriminator failed: {e:#}"),
+            Err(_) => tracing::warn!("discriminator thread panicked"),
+        }
+        if expert.join().is_err() {
+            tracing::warn!("expert stream thread panicked");
+        }
+    }
     if let Some((stop, handle)) = recorder {
         stop.store(true, Ordering::Relaxed);
         match handle.join() {
@@ -101,6 +116,49 @@ pub fn train_embedded(
     }
     std::fs::write(run_dir.join("summary.json"), serde_json::to_string_pretty(&summary)?)?;
     Ok(summary)
+}
+
+type RoleThread<T> = std::thread::JoinHandle<T>;
+
+/// The expert stream and the discriminator on the run's loopback port, each with its own
+/// session; both stop when `stop` is set.
+fn start_imitation(
+    cfg: &TrainConfig,
+    run: &str,
+    port: u16,
+    run_dir: &std::path::Path,
+    resume: Option<&std::path::Path>,
+    stop: Arc<AtomicBool>,
+) -> anyhow::Result<(RoleThread<()>, RoleThread<anyhow::Result<trgail_discriminator::DiscSummary>>)> {
+    let task = cfg.task.parse()?;
+    let expert = ExpertStream::start(
+        &ZenohArgs::loopback(run, None, Some(port)),
+        task,
+        cfg.demos.as_deref(),
+        cfg.trajectories,
+        None,
+        stop.clone(),
+    )?;
+    let s = stop.clone();
+    let expert = std::thread::Builder::new().name("expert-stream".into()).spawn(move || expert.serve(&s))?;
+    // A learner resumed from D/checkpoints/latest resumes its discriminator from D/disc/latest.
+    let disc_resume = resume
+        .and_then(|r| r.parent()?.parent().map(|d| d.join("disc").join("latest")))
+        .filter(|d| d.join(trgail_discriminator::CHECKPOINT_META).is_file());
+    if resume.is_some() && disc_resume.is_none() {
+        tracing::warn!("no discriminator checkpoint beside the resumed learner's: the discriminator starts fresh");
+    }
+    let disc = DiscRole::start(
+        cfg,
+        &ZenohArgs::loopback(run, None, Some(port)),
+        run_dir,
+        disc_resume.as_deref(),
+        Duration::from_secs(60),
+        None,
+        stop,
+    )?;
+    let disc = std::thread::Builder::new().name("discriminator".into()).spawn(move || disc.run())?;
+    Ok((expert, disc))
 }
 
 /// A recorder on the run's loopback port; returns once its subscription is declared.
@@ -124,7 +182,7 @@ fn start_recorder(
 
 pub fn default_run_dir(cfg: &TrainConfig) -> PathBuf {
     let t = SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_secs()).unwrap_or(0);
-    PathBuf::from("runs").join(format!("{}-{:?}-{t}", cfg.task, cfg.algo).to_lowercase())
+    PathBuf::from("runs").join(format!("{}-{}-{t}", cfg.task, cfg.algo.name().replace('+', "-")))
 }
 
 /// `trgail learner`: the learner role alone.
@@ -173,5 +231,50 @@ pub fn actor(args: &ActorArgs) -> anyhow::Result<()> {
         "{}",
         serde_json::json!({ "fragments": stats.fragments, "env_steps": stats.env_steps, "episodes": stats.episodes, "bad_snapshots": stats.bad_snapshots })
     );
+    Ok(())
+}
+
+/// `trgail discriminator`: the discriminator role alone.
+pub fn discriminator(args: &DiscriminatorArgs) -> anyhow::Result<()> {
+    let mut cfg = args.settings.resolve()?;
+    if let Some(v) = args.publish_every {
+        cfg.disc.publish_every = v;
+    }
+    let run_dir = args.run_dir.clone().unwrap_or_else(|| default_run_dir(&cfg));
+    let stop = Arc::new(AtomicBool::new(false));
+    let role = DiscRole::start(
+        &cfg,
+        &args.zenoh,
+        &run_dir,
+        args.resume.as_deref(),
+        Duration::from_secs_f64(args.idle_timeout),
+        Some(Duration::from_secs_f64(args.learner_timeout)),
+        stop,
+    )?;
+    let summary = role.run()?;
+    println!("{}", serde_json::to_string_pretty(&summary)?);
+    Ok(())
+}
+
+/// `trgail expert-stream`: the expert stream alone.
+pub fn expert_stream(args: &ExpertStreamArgs) -> anyhow::Result<()> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let stream = ExpertStream::start(
+        &args.zenoh,
+        args.task,
+        args.demos.as_deref(),
+        args.trajectories,
+        Some(Duration::from_secs_f64(args.learner_timeout)),
+        stop.clone(),
+    )?;
+    eprintln!("serving {} {} trajectories on run {:?}", stream.trajectories(), args.task, args.zenoh.run);
+    if let Some(secs) = args.seconds {
+        let s = stop.clone();
+        std::thread::spawn(move || {
+            std::thread::sleep(Duration::from_secs_f64(secs));
+            s.store(true, Ordering::Relaxed);
+        });
+    }
+    stream.serve(&stop);
     Ok(())
 }

@@ -43,6 +43,11 @@ impl LogReader {
     /// Reads `path`; fails with a one-line error when it is missing or not MCAP.
     pub fn open(path: &Path) -> anyhow::Result<LogReader> {
         let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+        LogReader::from_bytes(path, bytes)
+    }
+
+    /// A log already in memory (e.g. embedded in the binary); `path` names it in messages.
+    pub fn from_bytes(path: &Path, bytes: Vec<u8>) -> anyhow::Result<LogReader> {
         if bytes.len() < mcap::MAGIC.len() || bytes[..mcap::MAGIC.len()] != mcap::MAGIC[..] {
             bail!("{} is not an MCAP file", path.display());
         }

@@ -33,7 +33,7 @@ pub fn run(
 }
 
 /// Sets `stop` once the learner, having been alive, is gone for `timeout`.
-fn watch_learner(bus: &Bus, timeout: Duration, stop: Arc<AtomicBool>) -> anyhow::Result<zenoh::pubsub::Subscriber<()>> {
+pub fn watch_learner(bus: &Bus, timeout: Duration, stop: Arc<AtomicBool>) -> anyhow::Result<zenoh::pubsub::Subscriber<()>> {
     let (sub, rx) = bus.watch_alive("learner")?;
     std::thread::Builder::new().name("learner-watch".into()).spawn(move || {
         let mut alive = 0i64;

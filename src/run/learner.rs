@@ -15,9 +15,42 @@ use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 use trgail_actor::{Task, TaskModel, ACT_DIM, OBS_DIM};
-use trgail_learner::{LearnerService, Ppo, ServiceConfig};
+use trgail_learner::{BcPlan, LearnerService, Ppo, RewardConfig, ServiceConfig};
 use trgail_proto::nets::NetSpec;
 use trgail_proto::{decode, PolicySnapshot};
+
+/// The learner's reward for `cfg`'s algorithm.
+pub fn reward_config(cfg: &TrainConfig) -> RewardConfig {
+    let (w_task, w_il) = cfg.weights();
+    let im = &cfg.imitation;
+    RewardConfig { base: cfg.reward, w_task, w_il, psi: im.psi, clip: (im.clip[0], im.clip[1]), schedule: im.schedule }
+}
+
+/// Evaluation rounds of a BC-only run (points of its learning curve).
+const BC_ROUNDS: usize = 10;
+
+/// Behaviour cloning for bc and bc+ppo: the demonstrations flattened, the actions clipped to
+/// the task's control range (what the environment applies).
+fn bc_plan(cfg: &TrainConfig, tm: &TaskModel) -> anyhow::Result<Option<BcPlan>> {
+    if !cfg.algo.uses_bc() {
+        return Ok(None);
+    }
+    let batches = crate::demos::load(cfg.demos.as_deref(), tm.task, cfg.trajectories)?;
+    let (mut obs, mut act) = (Vec::new(), Vec::new());
+    for b in &batches {
+        obs.extend_from_slice(&b.obs);
+        act.extend(b.action.chunks_exact(ACT_DIM).flat_map(|a| {
+            a.iter().enumerate().map(|(k, &v)| v.clamp(tm.ctrl_lo[k] as f32, tm.ctrl_hi[k] as f32))
+        }));
+    }
+    Ok(Some(BcPlan {
+        cfg: trgail_learner::BcConfig { seed: cfg.seed, ..cfg.bc.clone() },
+        obs,
+        act,
+        only: cfg.algo == crate::config::Algo::Bc,
+        rounds: BC_ROUNDS,
+    }))
+}
 
 /// A started learner: session open, subscriptions declared, ready to run.
 pub struct LearnerRole {
@@ -106,7 +139,9 @@ impl LearnerRole {
                 steps_per_update: cfg.samples_per_update(),
                 total_steps: cfg.steps,
                 max_policy_lag: cfg.max_policy_lag,
-                reward: cfg.reward,
+                reward: reward_config(cfg),
+                bc: bc_plan(cfg, &tm)?,
+                disc_wait: idle_timeout,
                 checkpoint_every: cfg.checkpoint_every,
                 checkpoint_dir: Some(run_dir.join("checkpoints")),
                 idle_timeout,
@@ -160,7 +195,7 @@ impl LearnerRole {
         };
         policy_file::save(&final_snap, &ckpt.join("final.safetensors"), &extra(&final_eval))?;
         policy_file::save(&best_snap, &ckpt.join("best.safetensors"), &extra(&best_eval))?;
-        let title = format!("{} {:?} ({:?} reward)", cfg.task, cfg.algo, cfg.reward).to_lowercase();
+        let title = format!("{} {} ({:?} reward)", cfg.task, cfg.algo, cfg.reward).to_lowercase();
         write_curve(&self.run_dir.join("curve.svg"), &title, &monitor.points)?;
         let out = json!({
             "task": cfg.task,

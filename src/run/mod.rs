@@ -2,7 +2,9 @@
 //! zenoh, the run monitor (metrics.csv, progress bar, curve), evaluation.
 
 pub mod actor;
+pub mod discriminator;
 pub mod evaluate;
+pub mod expert_stream;
 pub mod learner;
 pub mod monitor;
 pub mod plot;

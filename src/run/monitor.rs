@@ -17,7 +17,7 @@ use zenoh::pubsub::Subscriber;
 
 const CSV_HEADER: &str = "version,env_steps,wall_s,env_steps_per_s,episodes,mean_score,mean_return,\
 policy_loss,value_loss,entropy,approx_kl,clipfrac,explained_variance,learning_rate,update_s,\
-lag_min,lag_mean,lag_max,stale_dropped,rejected";
+lag_min,lag_mean,lag_max,stale_dropped,rejected,r_task,r_il,w_il,d_mean,success_rate,disc_version,bc_nll,bc_mse";
 
 /// The best snapshot of a run.
 #[derive(Debug, Clone)]
@@ -106,9 +106,12 @@ impl Monitor {
         let m = serde_json::to_value(&r.ppo).unwrap_or_default();
         let f = |k: &str| m.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN);
         let rejected: u64 = r.rejected.values().sum();
+        let rw = &r.reward;
+        let (bc_nll, bc_mse) = r.bc.as_ref().map_or((f64::NAN, f64::NAN), |b| (b.nll, b.mse));
+        let disc_version = rw.disc_version.map(|v| v.to_string()).unwrap_or_default();
         let _ = writeln!(
             self.csv,
-            "{},{},{:.3},{:.1},{},{:.3},{:.4},{:.6},{:.6},{:.5},{:.6},{:.5},{:.4},{:.3e},{:.4},{},{:.3},{},{},{}",
+            "{},{},{:.3},{:.1},{},{:.3},{:.4},{:.6},{:.6},{:.5},{:.6},{:.5},{:.4},{:.3e},{:.4},{},{:.3},{},{},{},{:.5},{:.5},{:.4},{:.4},{:.3},{},{:.5},{:.5}",
             r.version,
             r.env_steps,
             r.wall_s,
@@ -128,7 +131,15 @@ impl Monitor {
             r.lag.mean,
             r.lag.max,
             r.stale_dropped,
-            rejected
+            rejected,
+            rw.task,
+            rw.il,
+            rw.w_il,
+            rw.d_mean,
+            rw.success_rate,
+            disc_version,
+            bc_nll,
+            bc_mse
         );
         let _ = self.csv.flush();
         let recent = self.points.last().map(|p| p.score).unwrap_or(f64::NAN);

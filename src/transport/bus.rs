@@ -35,6 +35,9 @@ pub type AliveEvents = Receiver<(String, bool)>;
 /// The latest encoded message of a key, served to late joiners by a queryable.
 pub type LatestSlot = Arc<Mutex<Option<Arc<Vec<u8>>>>>;
 
+/// A set of encoded messages served to every query (see [`Bus::serve_all`]).
+pub type SharedSet = Arc<Mutex<Vec<Arc<Vec<u8>>>>>;
+
 /// One role's session.
 pub struct Bus {
     session: zenoh::Session,
@@ -110,23 +113,33 @@ impl Bus {
         key: &str,
     ) -> anyhow::Result<(Subscriber<()>, Receiver<Incoming<M>>)> {
         let (tx, rx) = channel();
-        let sub = self
-            .session
+        let sub = self.subscribe_with::<M, _>(key, move |item| {
+            let _ = tx.send(item);
+        })?;
+        Ok((sub, rx))
+    }
+
+    /// Subscribes to `key`, handing every decoded (or refused) sample to `cb`, e.g. to merge
+    /// several subscriptions into one channel.
+    pub fn subscribe_with<M, F>(&self, key: &str, cb: F) -> anyhow::Result<Subscriber<()>>
+    where
+        M: Message + Send + 'static,
+        F: Fn(Incoming<M>) + Send + Sync + 'static,
+    {
+        self.session
             .declare_subscriber(key.to_string())
             .callback(move |sample| {
                 let bytes = sample.payload().to_bytes();
-                let item = match decode::<M>(&bytes) {
+                cb(match decode::<M>(&bytes) {
                     Ok(m) => Incoming::Message(m),
                     Err(error) => Incoming::Rejected {
                         key: sample.key_expr().to_string(),
                         error,
                     },
-                };
-                let _ = tx.send(item);
+                });
             })
             .wait()
-            .map_err(|e| anyhow::anyhow!("cannot subscribe to {key}: {e}"))?;
-        Ok((sub, rx))
+            .map_err(|e| anyhow::anyhow!("cannot subscribe to {key}: {e}"))
     }
 
     /// Subscribes to `key` (may contain wildcards) without decoding: `cb` gets
@@ -149,12 +162,25 @@ impl Bus {
     /// Answers queries on `key` with the bytes in `slot` (if any): late
     /// joiners fetch the current snapshot at once instead of waiting for the next.
     pub fn serve_latest(&self, key: &str, slot: LatestSlot) -> anyhow::Result<Queryable<()>> {
+        self.serve(key, move || slot.lock().unwrap_or_else(PoisonError::into_inner).iter().cloned().collect())
+    }
+
+    /// Answers queries on `key` with every message in `set`, in order (the expert stream's
+    /// demonstrations, so a late joiner gets all of them).
+    pub fn serve_all(&self, key: &str, set: SharedSet) -> anyhow::Result<Queryable<()>> {
+        self.serve(key, move || set.lock().unwrap_or_else(PoisonError::into_inner).clone())
+    }
+
+    /// A queryable on `key` replying with what `replies` returns at query time.
+    fn serve<F>(&self, key: &str, replies: F) -> anyhow::Result<Queryable<()>>
+    where
+        F: Fn() -> Vec<Arc<Vec<u8>>> + Send + Sync + 'static,
+    {
         let reply_key = key.to_string();
         self.session
             .declare_queryable(key.to_string())
             .callback(move |query| {
-                let latest = slot.lock().unwrap_or_else(PoisonError::into_inner).clone();
-                if let Some(bytes) = latest {
+                for bytes in replies() {
                     if let Err(e) = query.reply(reply_key.clone(), bytes.as_ref().clone()).wait() {
                         tracing::debug!("reply on {reply_key} failed: {e}");
                     }
@@ -167,13 +193,28 @@ impl Bus {
     /// Asks the queryable on `key` for its latest message; `None` if nobody
     /// answered within `timeout`.
     pub fn fetch_latest<M: Message>(&self, key: &str, timeout: Duration) -> Option<Result<M, DecodeError>> {
-        let replies = self.session.get(key.to_string()).timeout(timeout).wait().ok()?;
+        self.fetch_all(key, timeout).pop()
+    }
+
+    /// Every reply of the queryables on `key` within `timeout`, in arrival order, decoded.
+    /// Replies are not consolidated: several replies on one key all arrive.
+    pub fn fetch_all<M: Message>(&self, key: &str, timeout: Duration) -> Vec<Result<M, DecodeError>> {
+        let Ok(replies) = self
+            .session
+            .get(key.to_string())
+            .consolidation(zenoh::query::ConsolidationMode::None)
+            .timeout(timeout)
+            .wait()
+        else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
         while let Ok(reply) = replies.recv() {
             if let Ok(sample) = reply.result() {
-                return Some(decode::<M>(&sample.payload().to_bytes()));
+                out.push(decode::<M>(&sample.payload().to_bytes()));
             }
         }
-        None
+        out
     }
 
     /// Declares this role instance alive under `alive/<role>/<id>` until dropped.

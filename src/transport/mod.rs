@@ -8,8 +8,10 @@
 
 mod args;
 mod bus;
+mod imitation;
 mod roles;
 
 pub use args::{free_port, ZenohArgs};
-pub use bus::{Bus, Incoming, LatestSlot};
+pub use bus::{Bus, Incoming, LatestSlot, SharedSet};
+pub use imitation::{DiscLink, ExpertServer};
 pub use roles::{actor_links, LearnerLink, PolicyInbox, ReportHook, RolloutOutbox};

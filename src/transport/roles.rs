@@ -6,7 +6,7 @@ use std::sync::{Arc, PoisonError};
 use std::time::{Duration, Instant};
 use trgail_actor::{PolicySource, RolloutSink};
 use trgail_learner::{LearnerIo, UpdateReport};
-use trgail_proto::{EpisodeSummary, Header, PolicySnapshot, RolloutFragment};
+use trgail_proto::{DiscriminatorSnapshot, EpisodeSummary, Header, PolicySnapshot, RolloutFragment};
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::query::Queryable;
@@ -115,6 +115,40 @@ pub struct LearnerLink {
     _alive: LivelinessToken,
     metrics_key: String,
     on_report: ReportHook,
+    disc: DiscInbox,
+}
+
+/// The learner's inbound discriminator snapshots: the subscription, and the
+/// discriminator's queryable for a learner that joins (or resumes) late.
+struct DiscInbox {
+    rx: Receiver<Incoming<DiscriminatorSnapshot>>,
+    _sub: Subscriber<()>,
+    got_one: bool,
+    last_fetch: Option<Instant>,
+}
+
+impl DiscInbox {
+    fn poll(&mut self, bus: &Bus) -> Option<DiscriminatorSnapshot> {
+        let mut newest: Option<DiscriminatorSnapshot> = None;
+        while let Ok(item) = self.rx.try_recv() {
+            match item {
+                Incoming::Message(s) if newest.as_ref().is_none_or(|n| s.version > n.version) => newest = Some(s),
+                Incoming::Message(_) => {}
+                Incoming::Rejected { key, error } => tracing::warn!("bad discriminator snapshot on {key}: {error}"),
+            }
+        }
+        if newest.is_none() && !self.got_one && self.last_fetch.is_none_or(|t| t.elapsed() > FETCH_EVERY * 4) {
+            self.last_fetch = Some(Instant::now());
+            let key = bus.keys().disc();
+            match bus.fetch_latest::<DiscriminatorSnapshot>(&key, Duration::from_millis(200)) {
+                Some(Ok(s)) => newest = Some(s),
+                Some(Err(e)) => tracing::warn!("bad discriminator snapshot from {key}: {e}"),
+                None => {}
+            }
+        }
+        self.got_one |= newest.is_some();
+        newest
+    }
 }
 
 /// Called after every update with its report and the new snapshot's encoded bytes.
@@ -127,7 +161,9 @@ impl LearnerLink {
         let keys = bus.keys().clone();
         let (sub, frag_rx) = bus.subscribe::<RolloutFragment>(&keys.rollout_all())?;
         let latest = LatestSlot::default();
+        let (disc_sub, disc_rx) = bus.subscribe::<DiscriminatorSnapshot>(&keys.disc())?;
         Ok(LearnerLink {
+            disc: DiscInbox { rx: disc_rx, _sub: disc_sub, got_one: false, last_fetch: None },
             policy: bus.publisher(&keys.policy())?,
             _queryable: bus.serve_latest(&keys.policy(), latest.clone())?,
             _alive: bus.alive_token("learner")?,
@@ -161,6 +197,10 @@ impl LearnerIo for LearnerLink {
         let bytes = self.bus.put(&self.policy, &snapshot).map_err(|e| format!("{e:#}"))?;
         *self.latest.lock().unwrap_or_else(PoisonError::into_inner) = Some(bytes);
         Ok(())
+    }
+
+    fn poll_disc(&mut self) -> Option<DiscriminatorSnapshot> {
+        self.disc.poll(&self.bus)
     }
 
     fn report(&mut self, report: &UpdateReport) {

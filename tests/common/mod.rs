@@ -34,9 +34,11 @@ pub fn wait_for<T>(timeout: Duration, what: &str, mut f: impl FnMut() -> Option<
     }
 }
 
-/// A small, fast training config (Pusher, dense reward).
+/// A small, fast training config (Pusher, PPO on the dense reward).
 pub fn small_config(steps: u64) -> trgail::config::TrainConfig {
     trgail::config::TrainConfig {
+        algo: trgail::config::Algo::Ppo,
+        reward: trgail_learner::RewardKind::Dense,
         steps,
         actors: 1,
         envs_per_actor: 4,

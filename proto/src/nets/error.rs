@@ -68,6 +68,16 @@ pub enum NetError {
         /// The length the call needs.
         expected: usize,
     },
+    /// The global gradient norm of an optimizer step is NaN or infinite; the step was
+    /// refused before any variable or moment changed.
+    #[error("gradient norm is not finite ({norm})")]
+    NonFiniteGradNorm {
+        /// The norm.
+        norm: f64,
+    },
+    /// A discriminator snapshot failed validation (dimensions, normalizer, action range).
+    #[error("invalid discriminator snapshot: {0}")]
+    DiscSnapshot(#[source] ValidationError),
     /// candle failed; `context` says doing what.
     #[error("{context}: {source}")]
     Candle {

@@ -21,9 +21,15 @@
 //! - [`ObsNormalizer`], [`ObsNormState`], [`merge_moments`]: running observation normalization.
 //! - [`InferencePolicy`]: the actor's fast batch forward pass over a loaded snapshot.
 //! - [`tensors_to_bytes`], [`varmap_to_bytes`], [`load_checked`]: safetensors bytes.
+//! - [`Adam`]: Adam with host-side, checkpointable moments and global gradient-norm clipping,
+//!   shared by the learner and the discriminator.
+//! - [`DiscScorer`]: a [`DiscriminatorSnapshot`](crate::DiscriminatorSnapshot) loaded for
+//!   scoring (plain-Rust forward pass); [`disc_tensors`] is its weights' schema.
 //!
 //! Every fallible call returns [`NetError`] (or candle's error for tensor ops), never panics.
 
+mod adam;
+mod disc;
 mod error;
 mod inference;
 mod init;
@@ -34,6 +40,8 @@ mod spec;
 mod tanh;
 mod weights;
 
+pub use adam::{Adam, BETA1, BETA2};
+pub use disc::{clip_action, disc_tensors, DiscScorer, DISC_HEAD, DISC_PREFIX};
 pub use error::NetError;
 pub use inference::InferencePolicy;
 pub use init::{init_mlp, orthogonal, HIDDEN_GAIN, POLICY_HEAD_GAIN, VALUE_HEAD_GAIN};

@@ -12,9 +12,9 @@ use std::collections::BTreeMap;
 
 use candle_core::backprop::GradStore;
 use candle_core::{Device, Tensor, Var};
-use trgail_proto::nets::F32Tensor;
 
-use crate::error::LearnerError;
+use super::error::NetError;
+use super::weights::F32Tensor;
 
 /// Adam β1.
 pub const BETA1: f64 = 0.9;
@@ -48,19 +48,14 @@ pub struct Adam {
 impl Adam {
     /// An optimizer of `vars` (name, variable), moments 0, step 0. Names must be unique; they
     /// name the moments in checkpoints (`m.<name>`, `v.<name>`).
-    pub fn new(
-        vars: impl IntoIterator<Item = (String, Var)>,
-        eps: f64,
-    ) -> Result<Self, LearnerError> {
+    pub fn new(vars: impl IntoIterator<Item = (String, Var)>, eps: f64) -> Result<Self, NetError> {
         let mut params = Vec::new();
         for (name, var) in vars {
             let value = var
                 .as_tensor()
                 .flatten_all()
                 .and_then(|t| t.to_vec1::<f32>())
-                .map_err(LearnerError::candle(
-                    "reading a parameter for the optimizer",
-                ))?;
+                .map_err(NetError::candle("reading a parameter for the optimizer"))?;
             let n = value.len();
             params.push(Param {
                 name,
@@ -87,13 +82,14 @@ impl Adam {
 
     /// One step with learning rate `lr`, after clipping the global gradient norm to
     /// `max_grad_norm`. A variable without a gradient in `grads` counts as gradient 0.
-    /// Returns the norm before clipping. A non-finite norm is refused before anything changes.
+    /// Returns the norm before clipping. A non-finite norm is refused with
+    /// [`NetError::NonFiniteGradNorm`] before anything changes.
     pub fn step(
         &mut self,
         grads: &GradStore,
         lr: f64,
         max_grad_norm: f64,
-    ) -> Result<f64, LearnerError> {
+    ) -> Result<f64, NetError> {
         let mut sq = 0.0f64;
         for p in &mut self.params {
             match grads.get(p.var.as_tensor()) {
@@ -101,7 +97,7 @@ impl Adam {
                     p.grad = g
                         .flatten_all()
                         .and_then(|t| t.to_vec1::<f32>())
-                        .map_err(LearnerError::candle("reading a gradient"))?;
+                        .map_err(NetError::candle("reading a gradient"))?;
                 }
                 None => p.grad.iter_mut().for_each(|g| *g = 0.0),
             }
@@ -113,11 +109,7 @@ impl Adam {
         }
         let norm = sq.sqrt();
         if !norm.is_finite() {
-            return Err(LearnerError::NonFinite {
-                what: "gradient norm",
-                epoch: 0,
-                minibatch: 0,
-            });
+            return Err(NetError::NonFiniteGradNorm { norm });
         }
         let clip = (max_grad_norm / (norm + 1e-6)).min(1.0) as f32;
 
@@ -134,10 +126,10 @@ impl Adam {
                 *x -= step_size * *m / (v.sqrt() / bc2_sqrt + eps);
             }
             let t = Tensor::from_slice(&p.value, p.shape.as_slice(), &Device::Cpu)
-                .map_err(LearnerError::candle("building an updated parameter"))?;
+                .map_err(NetError::candle("building an updated parameter"))?;
             p.var
                 .set(&t)
-                .map_err(LearnerError::candle("writing an updated parameter"))?;
+                .map_err(NetError::candle("writing an updated parameter"))?;
         }
         Ok(norm)
     }
@@ -156,12 +148,12 @@ impl Adam {
     }
 
     /// The moments as tensors named `m.<name>` and `v.<name>`, for a checkpoint.
-    pub fn moments(&self) -> Result<Vec<(String, Tensor)>, LearnerError> {
+    pub fn moments(&self) -> Result<Vec<(String, Tensor)>, NetError> {
         let mut out = Vec::with_capacity(2 * self.params.len());
         for p in &self.params {
             for (prefix, data) in [("m", &p.m), ("v", &p.v)] {
                 let t = Tensor::from_slice(data, p.shape.as_slice(), &Device::Cpu)
-                    .map_err(LearnerError::candle("building a moment tensor"))?;
+                    .map_err(NetError::candle("building a moment tensor"))?;
                 out.push((format!("{prefix}.{}", p.name), t));
             }
         }
@@ -174,14 +166,14 @@ impl Adam {
         &mut self,
         moments: &BTreeMap<String, F32Tensor>,
         step: u64,
-    ) -> Result<(), LearnerError> {
+    ) -> Result<(), NetError> {
         for p in &mut self.params {
             for (prefix, dst) in [("m", &mut p.m), ("v", &mut p.v)] {
                 let name = format!("{prefix}.{}", p.name);
                 let src = moments
                     .get(&name)
                     .filter(|t| t.data.len() == dst.len())
-                    .ok_or_else(|| LearnerError::Length {
+                    .ok_or_else(|| NetError::Length {
                         what: "optimizer moment",
                         got: moments.get(&name).map_or(0, |t| t.data.len()),
                         expected: dst.len(),
@@ -193,7 +185,7 @@ impl Adam {
                 .as_tensor()
                 .flatten_all()
                 .and_then(|t| t.to_vec1::<f32>())
-                .map_err(LearnerError::candle("re-reading a parameter"))?;
+                .map_err(NetError::candle("re-reading a parameter"))?;
         }
         self.step = step;
         Ok(())
@@ -240,6 +232,29 @@ mod tests {
         assert_eq!(m[0].0, "m.x");
         let mx = m[0].1.to_vec1::<f32>().unwrap()[0];
         assert!((mx - 0.19 * 0.6).abs() < 1e-6, "{mx}");
+    }
+
+    #[test]
+    fn non_finite_gradients_and_missing_moments_are_refused() {
+        let x = Var::new(&[1.0f32], &Device::Cpu).unwrap();
+        let mut adam = Adam::new([("x".to_string(), x.clone())], 1e-8).unwrap();
+        let loss = (x.as_tensor() * f64::NAN).unwrap().sum_all().unwrap();
+        let grads = loss.backward().unwrap();
+        assert!(matches!(
+            adam.step(&grads, 0.1, 1.0),
+            Err(NetError::NonFiniteGradNorm { norm }) if norm.is_nan()
+        ));
+        // Nothing changed: no step counted, the variable as it was.
+        assert_eq!(adam.step_count(), 0);
+        assert_eq!(x.as_tensor().to_vec1::<f32>().unwrap(), [1.0]);
+        assert!(matches!(
+            adam.restore(&BTreeMap::new(), 3),
+            Err(NetError::Length {
+                what: "optimizer moment",
+                got: 0,
+                expected: 1
+            })
+        ));
     }
 
     #[test]

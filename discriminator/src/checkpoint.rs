@@ -1,0 +1,196 @@
+//! Checkpoints: everything a [`Discriminator`] needs to continue training exactly where it
+//! stopped, except its data, in one directory.
+//!
+//! ```text
+//! <dir>/disc.safetensors       the network (disc.l0.weight, …, disc.logit.bias)
+//! <dir>/optimizer.safetensors  Adam moments m.<var>, v.<var> of every variable above
+//! <dir>/meta.json              format tag, config, version, Adam step count,
+//!                              observation-normalizer state, batch-sampler rng position
+//! ```
+//!
+//! Not saved: the expert set and the agent replay. The expert stream re-sends the
+//! demonstrations to a restarted discriminator; the agent replay starts empty and refills from
+//! the actors' fragments. The restored normalizer already holds the obs of all data seen
+//! before, so re-sent demonstrations belong in [`Discriminator::add_expert_without_norm`]
+//! (the service does this on a resumed discriminator).
+//!
+//! The batch sampler's rng is saved exactly (seed, stream, word position), not re-seeded, so
+//! a restored discriminator given the same data draws the same batches and takes the same
+//! steps, bit for bit. The normalizer's f64 state is written by serde_json as shortest
+//! round-trip decimals and read back with its `float_roundtrip` parser, so it is exact too.
+//!
+//! Each file is written to `<name>.tmp` and renamed into place, `meta.json` last, so a crash
+//! mid-save never leaves a torn file (though it may pair new weights with the previous
+//! `meta.json`).
+
+use std::path::{Path, PathBuf};
+
+use candle_core::{Device, Tensor};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use trgail_proto::nets::{
+    disc_tensors, load_checked, tensors_to_bytes, varmap_to_bytes, F32Tensor, ObsNormState,
+    ObsNormalizer,
+};
+
+use crate::error::DiscError;
+use crate::trainer::{DiscConfig, Discriminator};
+
+/// Format tag of `meta.json`; a checkpoint of another format is refused.
+pub const CHECKPOINT_FORMAT: &str = "trgail-discriminator-checkpoint/1";
+/// The network's file in a checkpoint directory.
+pub const CHECKPOINT_WEIGHTS: &str = "disc.safetensors";
+/// The optimizer's file.
+pub const CHECKPOINT_OPTIMIZER: &str = "optimizer.safetensors";
+/// The metadata file.
+pub const CHECKPOINT_META: &str = "meta.json";
+
+/// The contents of `meta.json`.
+#[derive(Debug, Serialize, Deserialize)]
+struct Meta {
+    format: String,
+    config: DiscConfig,
+    version: u64,
+    adam_step: u64,
+    obs_norm: ObsNormState,
+    rng: RngState,
+}
+
+/// A `ChaCha8Rng`'s exact position.
+#[derive(Debug, Serialize, Deserialize)]
+struct RngState {
+    seed: [u8; 32],
+    stream: u64,
+    /// The word position, a u128, as a decimal string.
+    word_pos: String,
+}
+
+impl From<&ChaCha8Rng> for RngState {
+    fn from(rng: &ChaCha8Rng) -> Self {
+        Self {
+            seed: rng.get_seed(),
+            stream: rng.get_stream(),
+            word_pos: rng.get_word_pos().to_string(),
+        }
+    }
+}
+
+impl RngState {
+    /// The rng at this position, or why the position does not parse.
+    fn restore(&self) -> Result<ChaCha8Rng, String> {
+        let pos: u128 = self
+            .word_pos
+            .parse()
+            .map_err(|e| format!("rng word_pos {:?}: {e}", self.word_pos))?;
+        let mut rng = ChaCha8Rng::from_seed(self.seed);
+        rng.set_stream(self.stream);
+        rng.set_word_pos(pos);
+        Ok(rng)
+    }
+}
+
+impl Discriminator {
+    /// Writes a checkpoint into `dir` (created if missing; an older checkpoint there is
+    /// replaced). Expert and agent data are not saved (see the module docs).
+    pub fn save_checkpoint(&self, dir: &Path) -> Result<(), DiscError> {
+        std::fs::create_dir_all(dir).map_err(|source| DiscError::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+        write_atomic(
+            &dir.join(CHECKPOINT_WEIGHTS),
+            &varmap_to_bytes(&self.varmap)?,
+        )?;
+        write_atomic(
+            &dir.join(CHECKPOINT_OPTIMIZER),
+            &tensors_to_bytes(&self.adam.moments()?)?,
+        )?;
+        let meta = Meta {
+            format: CHECKPOINT_FORMAT.to_string(),
+            config: self.config().clone(),
+            version: self.version,
+            adam_step: self.adam.step_count(),
+            obs_norm: self.obs_norm.state().clone(),
+            rng: (&self.rng).into(),
+        };
+        let path = dir.join(CHECKPOINT_META);
+        let json = serde_json::to_vec_pretty(&meta).map_err(|source| DiscError::Json {
+            path: path.clone(),
+            source,
+        })?;
+        write_atomic(&path, &json)
+    }
+
+    /// Restores a discriminator from a checkpoint directory: config, weights, Adam moments and
+    /// step count, normalizer, version and the batch sampler's rng position. Its expert set
+    /// and agent replay start empty. A missing, corrupt or inconsistent file is an error naming
+    /// the file.
+    pub fn load_checkpoint(dir: &Path) -> Result<Discriminator, DiscError> {
+        let meta_path = dir.join(CHECKPOINT_META);
+        let meta: Meta =
+            serde_json::from_slice(&read(&meta_path)?).map_err(|source| DiscError::Json {
+                path: meta_path.clone(),
+                source,
+            })?;
+        let corrupt = |reason: String| DiscError::Checkpoint {
+            path: meta_path.clone(),
+            reason,
+        };
+        if meta.format != CHECKPOINT_FORMAT {
+            return Err(corrupt(format!(
+                "format {:?}, this build reads {CHECKPOINT_FORMAT:?}",
+                meta.format
+            )));
+        }
+        let mut d = Discriminator::new(meta.config).map_err(|e| corrupt(e.to_string()))?;
+
+        let weights_path = dir.join(CHECKPOINT_WEIGHTS);
+        let in_dim = d.net().obs_dim() + d.net().act_dim();
+        let expected = disc_tensors(in_dim, &d.config().hidden);
+        for (name, t) in checked(&weights_path, &expected)? {
+            let value = Tensor::from_vec(t.data, t.shape, &Device::Cpu)?;
+            d.varmap.set_one(&name, &value)?;
+        }
+        let opt_path = dir.join(CHECKPOINT_OPTIMIZER);
+        let moments = checked(&opt_path, &d.adam.moment_names())?;
+        // Also re-reads the variables just restored.
+        d.adam.restore(&moments, meta.adam_step)?;
+
+        d.obs_norm = ObsNormalizer::from_state(meta.obs_norm, d.net().obs_dim() as u32)
+            .map_err(|e| corrupt(format!("observation normalizer: {e}")))?;
+        d.rng = meta.rng.restore().map_err(corrupt)?;
+        d.version = meta.version;
+        Ok(d)
+    }
+}
+
+/// The tensors of the safetensors file at `path`, checked against `expected`.
+fn checked(
+    path: &Path,
+    expected: &[(String, Vec<usize>)],
+) -> Result<std::collections::BTreeMap<String, F32Tensor>, DiscError> {
+    load_checked(&read(path)?, expected).map_err(|source| DiscError::CheckpointWeights {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+fn read(path: &Path) -> Result<Vec<u8>, DiscError> {
+    std::fs::read(path).map_err(|source| DiscError::Io {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// Writes `bytes` to `path.tmp`, then renames it to `path`.
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), DiscError> {
+    let mut tmp: PathBuf = path.to_path_buf();
+    tmp.as_mut_os_string().push(".tmp");
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| DiscError::Io { path, source }
+    };
+    std::fs::write(&tmp, bytes).map_err(io(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(io(path))
+}

@@ -1,0 +1,198 @@
+//! [`RewardComposer`]: the reward the learner optimizes for one batch of fragments,
+//! `w_task·r_task + w_il(t)·clip(ψ(D(s, a)))`, with D the latest discriminator snapshot at
+//! update time, and the statistics of both parts for the metrics.
+//!
+//! The task-success rate that drives the adaptive schedule is tracked here too, per
+//! (sender, environment) stream across fragment boundaries: an episode is a success when its
+//! task reward was ever positive.
+
+use std::collections::{HashMap, VecDeque};
+
+use serde::Serialize;
+use trgail_proto::nets::DiscScorer;
+use trgail_proto::{DiscriminatorSnapshot, RolloutFragment};
+
+use crate::error::LearnerError;
+use crate::reward::{compose, IlSchedule, Psi};
+use crate::service::RewardKind;
+
+/// Finished episodes the success rate is computed over.
+pub const SUCCESS_WINDOW: usize = 100;
+
+/// How the learner's reward is made.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RewardConfig {
+    /// The environment reward used as `r_task`.
+    pub base: RewardKind,
+    /// Weight of the task reward.
+    pub w_task: f64,
+    /// Weight of the imitation reward at the start of the run (see `schedule`).
+    pub w_il: f64,
+    /// ψ of the discriminator's logit.
+    pub psi: Psi,
+    /// ψ is clipped to this range.
+    pub clip: (f64, f64),
+    /// How `w_il` changes over the run.
+    pub schedule: IlSchedule,
+}
+
+impl RewardConfig {
+    /// `r_task` alone (PPO on the task or the dense reward).
+    pub fn env_only(base: RewardKind) -> RewardConfig {
+        RewardConfig { base, w_task: 1.0, w_il: 0.0, psi: Psi::LogD, clip: (-10.0, 10.0), schedule: IlSchedule::Constant }
+    }
+
+    /// Whether a discriminator is ever needed: some part of the run has `w_il > 0`.
+    pub fn uses_discriminator(&self) -> bool {
+        let end = match self.schedule {
+            IlSchedule::Linear { end } => end,
+            _ => 0.0,
+        };
+        self.w_il > 0.0 || end > 0.0
+    }
+}
+
+/// The reward statistics of one update (means per transition).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Default)]
+pub struct RewardStats {
+    /// Mean of `w_task · r_task`.
+    pub task: f64,
+    /// Mean of `w_il · clip(ψ(D))` (0 without a discriminator).
+    pub il: f64,
+    /// The imitation weight used.
+    pub w_il: f64,
+    /// Mean D(s, a) of the batch (NaN without a discriminator).
+    pub d_mean: f64,
+    /// Share of the last [`SUCCESS_WINDOW`] finished episodes with a positive score.
+    pub success_rate: f64,
+    /// Version of the discriminator snapshot used (None: none used).
+    pub disc_version: Option<u64>,
+}
+
+/// Rolling task success per (sender, env) stream.
+#[derive(Debug, Default)]
+struct SuccessTracker {
+    running: HashMap<(String, usize), bool>,
+    window: VecDeque<bool>,
+}
+
+impl SuccessTracker {
+    fn observe(&mut self, f: &RolloutFragment) {
+        let n = f.n_envs as usize;
+        for (i, &r) in f.task_reward.iter().enumerate() {
+            let key = (f.header.sender.clone(), i % n);
+            let hit = self.running.entry(key.clone()).or_insert(false);
+            *hit |= r > 0.0;
+            let ended = f.terminated.get(i).copied().unwrap_or(false) || f.truncated.get(i).copied().unwrap_or(false);
+            if ended {
+                let success = std::mem::take(hit);
+                if self.window.len() == SUCCESS_WINDOW {
+                    self.window.pop_front();
+                }
+                self.window.push_back(success);
+            }
+        }
+    }
+
+    fn rate(&self) -> f64 {
+        if self.window.is_empty() {
+            return 0.0;
+        }
+        self.window.iter().filter(|&&s| s).count() as f64 / self.window.len() as f64
+    }
+}
+
+/// Turns fragments into the rewards PPO optimizes.
+#[derive(Debug)]
+pub struct RewardComposer {
+    cfg: RewardConfig,
+    scorer: Option<DiscScorer>,
+    success: SuccessTracker,
+}
+
+impl RewardComposer {
+    /// A composer without a discriminator yet.
+    pub fn new(cfg: RewardConfig) -> RewardComposer {
+        RewardComposer { cfg, scorer: None, success: SuccessTracker::default() }
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &RewardConfig {
+        &self.cfg
+    }
+
+    /// Takes a discriminator snapshot if it is newer than the one held; a snapshot that does
+    /// not load (or does not fit `obs_dim`/`act_dim`) is refused and the old one kept.
+    pub fn offer(&mut self, snap: &DiscriminatorSnapshot, obs_dim: u32, act_dim: u32) -> Result<bool, String> {
+        if self.scorer.as_ref().is_some_and(|s| s.version() >= snap.version) {
+            return Ok(false);
+        }
+        if snap.obs_dim != obs_dim || snap.act_dim != act_dim {
+            return Err(format!(
+                "discriminator for obs {} act {}, the policy has obs {obs_dim} act {act_dim}",
+                snap.obs_dim, snap.act_dim
+            ));
+        }
+        let scorer = DiscScorer::from_snapshot(snap).map_err(|e| e.to_string())?;
+        self.scorer = Some(scorer);
+        Ok(true)
+    }
+
+    /// Whether the next update can be composed: a discriminator is held or not needed.
+    pub fn ready(&self) -> bool {
+        self.scorer.is_some() || !self.cfg.uses_discriminator()
+    }
+
+    /// The rewards of each fragment at `progress` (0..1) of the run, and their statistics.
+    /// Also feeds the success tracker.
+    pub fn rewards(&mut self, batch: &[RolloutFragment], progress: f64) -> Result<(Vec<Vec<f32>>, RewardStats), LearnerError> {
+        for f in batch {
+            self.success.observe(f);
+        }
+        let cfg = &self.cfg;
+        let success_rate = self.success.rate();
+        let w_il = if cfg.uses_discriminator() { cfg.schedule.weight(cfg.w_il, progress, success_rate).max(0.0) } else { 0.0 };
+        let scorer = if w_il > 0.0 {
+            Some(self.scorer.as_ref().ok_or(LearnerError::NoDiscriminator)?)
+        } else {
+            None
+        };
+        let (mut task_sum, mut il_sum, mut d_sum, mut n) = (0.0f64, 0.0f64, 0.0f64, 0usize);
+        let mut out = Vec::with_capacity(batch.len());
+        for f in batch {
+            let r_task = match cfg.base {
+                RewardKind::Dense => &f.dense_reward,
+                RewardKind::Task => &f.task_reward,
+            };
+            let logits = match scorer {
+                Some(s) => s.logits(&f.obs, &f.action).map_err(|e| LearnerError::Discriminator(e.to_string()))?,
+                None => Vec::new(),
+            };
+            let mut rewards = Vec::with_capacity(r_task.len());
+            for (i, &r) in r_task.iter().enumerate() {
+                let logit = logits.get(i).copied().map_or(0.0, f64::from);
+                let parts = if scorer.is_some() {
+                    d_sum += 1.0 / (1.0 + (-logit).exp());
+                    compose(f64::from(r), logit, cfg.w_task, w_il, cfg.psi, cfg.clip)
+                } else {
+                    compose(f64::from(r), 0.0, cfg.w_task, 0.0, cfg.psi, cfg.clip)
+                };
+                task_sum += parts.task;
+                il_sum += parts.il;
+                rewards.push(parts.total() as f32);
+            }
+            n += rewards.len();
+            out.push(rewards);
+        }
+        let mean = |s: f64| s / n.max(1) as f64;
+        let stats = RewardStats {
+            task: mean(task_sum),
+            il: mean(il_sum),
+            w_il,
+            d_mean: if scorer.is_some() { mean(d_sum) } else { f64::NAN },
+            success_rate,
+            disc_version: scorer.map(DiscScorer::version),
+        };
+        Ok((out, stats))
+    }
+}

@@ -1,0 +1,152 @@
+//! Arguments of `trgail experiment ...`: the paper's experiment grid.
+
+use super::parse_task;
+use crate::config::Algo;
+use clap::{Args, Subcommand};
+use std::path::PathBuf;
+use trgail_actor::Task;
+
+/// `trgail experiment ...`
+#[derive(Debug, Subcommand)]
+pub enum ExperimentCommand {
+    /// Train every combination of task × demonstration trajectories × algorithm × seed
+    /// (resumable: finished runs are kept and skipped), then write the results table
+    /// beside the paper's numbers: OUT/paper-table.md and OUT/paper-table.json.
+    Paper(PaperArgs),
+}
+
+/// `trgail experiment paper`
+///
+/// Every run is an embedded `trgail train` with the grid's task, algorithm, number of
+/// demonstrations and seed on top of `--config` (or the defaults). Layout of `--out`:
+/// `runs/<name>/` (each run's directory), `cells/<name>.json` (the result of each
+/// finished run; kept between invocations, so re-running the same command continues
+/// where it stopped), `paper-table.json` and `paper-table.md`.
+#[derive(Debug, Args)]
+pub struct PaperArgs {
+    /// Tasks, comma-separated: pusher, striker, thrower.
+    #[arg(long, value_delimiter = ',', value_parser = parse_task, default_value = "pusher,striker,thrower")]
+    pub tasks: Vec<Task>,
+    /// Numbers of demonstration trajectories, comma-separated (the table's columns; each ≥ 1).
+    #[arg(long, value_name = "K,...", value_delimiter = ',', value_parser = parse_trajectories, default_value = "1,5,10,15")]
+    pub trajectories: Vec<usize>,
+    /// Algorithms, comma-separated: trgail, gail, ppo, bc, bc+ppo. ppo uses no
+    /// demonstrations, so it runs once per task and seed and fills every column.
+    #[arg(long, value_delimiter = ',', value_parser = parse_algo, default_value = "trgail,gail,ppo,bc,bc+ppo")]
+    pub algos: Vec<Algo>,
+    /// Number of seeds: runs seeds 0, 1, …, S−1.
+    #[arg(long, value_name = "S", value_parser = parse_seed_count, default_value_t = 2)]
+    pub seeds: u64,
+    /// Explicit seeds instead of --seeds, comma-separated (e.g. 3,7).
+    #[arg(long, value_name = "SEED,...", value_delimiter = ',', conflicts_with = "seeds")]
+    pub seed_list: Option<Vec<u64>>,
+    /// Env steps per run [default: the config's steps, 1000000].
+    #[arg(long, value_parser = parse_steps)]
+    pub steps: Option<u64>,
+    /// Output directory (created if missing).
+    #[arg(long, value_name = "DIR", default_value = "results")]
+    pub out: PathBuf,
+    /// TOML config every run starts from (e.g. a previous run's D/config.toml); the grid
+    /// sets task, algo, trajectories and seed, and --steps/--eval-episodes override it.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Episodes of the deterministic evaluation of each run's best and final policy
+    /// [default: the config's eval_episodes, 100].
+    #[arg(long, value_parser = parse_eval_episodes)]
+    pub eval_episodes: Option<usize>,
+    /// Record each run's traffic to runs/<name>/log.mcap (large; off by default).
+    #[arg(long)]
+    pub record: bool,
+    /// Only list the runs (cached or to do) and rebuild the table from the finished ones.
+    #[arg(long)]
+    pub dry_run: bool,
+}
+
+fn parse_algo(s: &str) -> Result<Algo, String> {
+    s.parse()
+}
+
+fn parse_positive(s: &str, what: &str) -> Result<u64, String> {
+    match s.trim().parse::<u64>() {
+        Ok(0) => Err(format!("{what} must be at least 1")),
+        Ok(v) => Ok(v),
+        Err(_) => Err(format!("{s:?} is not a whole number ({what})")),
+    }
+}
+
+fn parse_trajectories(s: &str) -> Result<usize, String> {
+    let v = parse_positive(s, "trajectories")?;
+    usize::try_from(v).map_err(|_| format!("{s} trajectories is too many"))
+}
+
+fn parse_seed_count(s: &str) -> Result<u64, String> {
+    parse_positive(s, "seeds")
+}
+
+fn parse_steps(s: &str) -> Result<u64, String> {
+    parse_positive(s, "steps")
+}
+
+fn parse_eval_episodes(s: &str) -> Result<usize, String> {
+    let v = parse_positive(s, "eval-episodes")?;
+    usize::try_from(v).map_err(|_| format!("{s} evaluation episodes is too many"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Cli, Command};
+    use super::*;
+    use clap::Parser;
+
+    fn parse(args: &[&str]) -> Result<PaperArgs, String> {
+        let argv = ["trgail", "experiment", "paper"].iter().chain(args);
+        match Cli::try_parse_from(argv).map_err(|e| e.to_string())?.command {
+            Command::Experiment(ExperimentCommand::Paper(a)) => Ok(a),
+            other => panic!("parsed as {other:?}"),
+        }
+    }
+
+    #[test]
+    fn experiment_defaults_are_the_papers_grid() {
+        let a = parse(&[]).unwrap();
+        assert_eq!(a.tasks, Task::ALL.to_vec());
+        assert_eq!(a.trajectories, vec![1, 5, 10, 15]);
+        assert_eq!(a.algos, vec![Algo::Trgail, Algo::Gail, Algo::Ppo, Algo::Bc, Algo::BcPpo]);
+        assert_eq!(a.seeds, 2);
+        assert_eq!(a.seed_list, None);
+        assert_eq!((a.steps, a.eval_episodes, a.record, a.dry_run), (None, None, false, false));
+        assert_eq!(a.out, PathBuf::from("results"));
+    }
+
+    #[test]
+    fn experiment_lists_are_comma_separated() {
+        let a = parse(&[
+            "--tasks", "striker,pusher", "--trajectories", "5,1", "--algos", "bc+ppo,ppo", "--seed-list", "3,7",
+            "--steps", "2000", "--eval-episodes", "5", "--out", "r", "--record", "--dry-run",
+        ])
+        .unwrap();
+        assert_eq!(a.tasks, vec![Task::Striker, Task::Pusher]);
+        assert_eq!(a.trajectories, vec![5, 1]);
+        assert_eq!(a.algos, vec![Algo::BcPpo, Algo::Ppo]);
+        assert_eq!(a.seed_list, Some(vec![3, 7]));
+        assert_eq!((a.steps, a.eval_episodes, a.record, a.dry_run), (Some(2000), Some(5), true, true));
+    }
+
+    #[test]
+    fn experiment_rejects_bad_values_with_clear_errors() {
+        for (args, needle) in [
+            (&["--tasks", "pusher,reacher"][..], "reacher"),
+            (&["--tasks", "pusher,,striker"][..], "task"),
+            (&["--algos", "trgail,sac"][..], "unknown algorithm"),
+            (&["--trajectories", "1,0"][..], "trajectories must be at least 1"),
+            (&["--trajectories", "1,x"][..], "not a whole number"),
+            (&["--seeds", "0"][..], "seeds must be at least 1"),
+            (&["--steps", "0"][..], "steps must be at least 1"),
+            (&["--eval-episodes", "0"][..], "eval-episodes must be at least 1"),
+            (&["--seeds", "3", "--seed-list", "1"][..], "cannot be used with"),
+        ] {
+            let err = parse(args).unwrap_err();
+            assert!(err.contains(needle), "{args:?}: {err}");
+        }
+    }
+}

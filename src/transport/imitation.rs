@@ -1,0 +1,155 @@
+//! The discriminator's and the expert stream's transport, over a [`Bus`].
+//!
+//! - [`DiscLink`]: the discriminator's side: agent fragments and expert batches merged into one
+//!   channel, snapshots out (and served to a late-joining learner), metrics out.
+//! - [`ExpertServer`]: publishes demonstration batches on the expert key and answers every
+//!   query with all of them, so a discriminator that joins late still gets every batch.
+
+use super::bus::{Bus, Incoming, LatestSlot, SharedSet};
+use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
+use std::sync::{Arc, PoisonError};
+use std::time::{Duration, Instant};
+use trgail_discriminator::{DiscIncoming, DiscIo};
+use trgail_proto::{DiscMetrics, DiscriminatorSnapshot, ExpertBatch, Header, RolloutFragment};
+use zenoh::liveliness::LivelinessToken;
+use zenoh::pubsub::{Publisher, Subscriber};
+use zenoh::query::Queryable;
+
+/// How long the discriminator waits for the expert stream's replies to one query.
+const EXPERT_QUERY_TIMEOUT: Duration = Duration::from_millis(500);
+/// How often a discriminator without expert data asks for it again.
+const EXPERT_QUERY_EVERY: Duration = Duration::from_secs(1);
+
+/// The discriminator's links.
+pub struct DiscLink {
+    bus: Arc<Bus>,
+    rx: Receiver<DiscIncoming>,
+    _subs: [Subscriber<()>; 2],
+    publisher: Publisher<'static>,
+    latest: LatestSlot,
+    _queryable: Queryable<()>,
+    _alive: LivelinessToken,
+    metrics_key: String,
+    /// Expert batches fetched by query, handed out before the channel.
+    fetched: Vec<ExpertBatch>,
+    expert_seen: bool,
+    last_query: Option<Instant>,
+}
+
+fn refused<M>(item: Incoming<M>, wrap: fn(M) -> DiscIncoming) -> DiscIncoming {
+    match item {
+        Incoming::Message(m) => wrap(m),
+        Incoming::Rejected { key, error } => DiscIncoming::Rejected { source: key, reason: error.to_string() },
+    }
+}
+
+impl DiscLink {
+    /// Subscribes to every actor's fragments and to the expert stream; declares the snapshot
+    /// publisher, its queryable and the discriminator's liveliness.
+    pub fn new(bus: Arc<Bus>) -> anyhow::Result<DiscLink> {
+        let keys = bus.keys().clone();
+        let (tx, rx) = channel();
+        let tx2 = tx.clone();
+        let agent = bus.subscribe_with::<RolloutFragment, _>(&keys.rollout_all(), move |i| {
+            let _ = tx.send(refused(i, DiscIncoming::Agent));
+        })?;
+        let expert = bus.subscribe_with::<ExpertBatch, _>(&keys.expert(), move |i| {
+            let _ = tx2.send(refused(i, DiscIncoming::Expert));
+        })?;
+        let latest = LatestSlot::default();
+        Ok(DiscLink {
+            publisher: bus.publisher(&keys.disc())?,
+            _queryable: bus.serve_latest(&keys.disc(), latest.clone())?,
+            _alive: bus.alive_token("discriminator")?,
+            metrics_key: keys.metrics("discriminator")?,
+            _subs: [agent, expert],
+            rx,
+            latest,
+            bus,
+            fetched: Vec::new(),
+            expert_seen: false,
+            last_query: None,
+        })
+    }
+
+    /// Until some expert data arrived: asks the expert stream's queryable for all of it.
+    fn query_experts(&mut self) {
+        if self.expert_seen || self.last_query.is_some_and(|t| t.elapsed() < EXPERT_QUERY_EVERY) {
+            return;
+        }
+        self.last_query = Some(Instant::now());
+        let key = self.bus.keys().expert();
+        for r in self.bus.fetch_all::<ExpertBatch>(&key, EXPERT_QUERY_TIMEOUT) {
+            match r {
+                Ok(b) => self.fetched.push(b),
+                Err(e) => tracing::warn!("bad expert batch from {key}: {e}"),
+            }
+        }
+        if !self.fetched.is_empty() {
+            tracing::info!("{} expert batches fetched from the expert stream", self.fetched.len());
+        }
+    }
+}
+
+impl DiscIo for DiscLink {
+    fn recv(&mut self, timeout: Duration) -> Option<DiscIncoming> {
+        self.query_experts();
+        if let Some(b) = self.fetched.pop() {
+            self.expert_seen = true;
+            return Some(DiscIncoming::Expert(b));
+        }
+        match self.rx.recv_timeout(timeout) {
+            Ok(item) => {
+                self.expert_seen |= matches!(item, DiscIncoming::Expert(_));
+                Some(item)
+            }
+            Err(RecvTimeoutError::Timeout | RecvTimeoutError::Disconnected) => None,
+        }
+    }
+
+    fn header(&mut self) -> Header {
+        self.bus.header()
+    }
+
+    fn publish(&mut self, snap: DiscriminatorSnapshot) -> Result<(), String> {
+        let bytes = self.bus.put(&self.publisher, &snap).map_err(|e| format!("{e:#}"))?;
+        *self.latest.lock().unwrap_or_else(PoisonError::into_inner) = Some(bytes);
+        Ok(())
+    }
+
+    fn report(&mut self, m: &DiscMetrics) {
+        if let Ok(v) = serde_json::to_value(m) {
+            self.bus.put_json(&self.metrics_key, &v);
+        }
+    }
+}
+
+/// The expert stream: demonstrations published once and served to every query.
+pub struct ExpertServer {
+    _queryable: Queryable<()>,
+    _alive: LivelinessToken,
+    batches: usize,
+}
+
+impl ExpertServer {
+    /// Publishes `batches` on the run's expert key (in order) and keeps answering queries with
+    /// all of them until dropped.
+    pub fn start(bus: &Bus, batches: &[ExpertBatch]) -> anyhow::Result<ExpertServer> {
+        let key = bus.keys().expert();
+        let set = SharedSet::default();
+        let queryable = bus.serve_all(&key, set.clone())?;
+        let publisher = bus.publisher(&key)?;
+        for b in batches {
+            let mut b = b.clone();
+            b.header = bus.header();
+            let bytes = bus.put(&publisher, &b)?;
+            set.lock().unwrap_or_else(PoisonError::into_inner).push(bytes);
+        }
+        Ok(ExpertServer { _queryable: queryable, _alive: bus.alive_token("expert")?, batches: batches.len() })
+    }
+
+    /// Batches served.
+    pub fn batches(&self) -> usize {
+        self.batches
+    }
+}

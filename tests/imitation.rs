@@ -1,0 +1,132 @@
+//! End to end: the learner, the discriminator and the expert stream exchange snapshots and
+//! batches over real zenoh sessions on loopback; a late-joining discriminator still gets all
+//! the expert data; the embedded `train` runs every algorithm; bad demonstration files are
+//! refused with clear errors.
+
+mod common;
+
+use common::{small_config, temp_dir, trgail};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+use trgail::config::Algo;
+use trgail::run::discriminator::DiscRole;
+use trgail::run::expert_stream::ExpertStream;
+use trgail::run::learner::LearnerRole;
+use trgail::transport::{free_port, ZenohArgs};
+use trgail_actor::{Task, TaskModel, WorkerConfig};
+
+/// A small TRGAIL config on the task reward.
+fn trgail_config(steps: u64, trajectories: usize) -> trgail::config::TrainConfig {
+    trgail::config::TrainConfig {
+        algo: Algo::Trgail,
+        reward: trgail_learner::RewardKind::Task,
+        trajectories,
+        ..small_config(steps)
+    }
+}
+
+/// Column `name` of a metrics.csv, one string per row.
+fn column(csv: &str, name: &str) -> Vec<String> {
+    let mut lines = csv.lines();
+    let col = lines.next().unwrap().split(',').position(|h| h == name).unwrap_or_else(|| panic!("no column {name}"));
+    lines.map(|l| l.split(',').nth(col).unwrap_or_default().to_string()).collect()
+}
+
+#[test]
+fn learner_discriminator_and_expert_stream_exchange_over_zenoh_with_a_late_discriminator() {
+    let dir = temp_dir("imitation-roles");
+    let port = free_port().unwrap();
+    let run = "imitation";
+    let cfg = trgail_config(4096, 3);
+    let stop = Arc::new(AtomicBool::new(false));
+    let learner = LearnerRole::start(&cfg, &ZenohArgs::loopback(run, Some(port), None), &dir, None, false, Duration::from_secs(30))
+        .unwrap();
+    let learner = {
+        let s = stop.clone();
+        std::thread::spawn(move || learner.run(&s))
+    };
+    // The expert stream publishes its three trajectories before any discriminator exists.
+    let expert = ExpertStream::start(&ZenohArgs::loopback(run, None, Some(port)), Task::Pusher, None, 3, None, stop.clone()).unwrap();
+    assert_eq!(expert.trajectories(), 3);
+    let expert = {
+        let s = stop.clone();
+        std::thread::spawn(move || expert.serve(&s))
+    };
+    std::thread::sleep(Duration::from_millis(800));
+    // The late joiner.
+    let disc = DiscRole::start(&cfg, &ZenohArgs::loopback(run, None, Some(port)), &dir, None, Duration::from_secs(30), None, stop.clone())
+        .unwrap();
+    let disc = std::thread::spawn(move || disc.run());
+    let tm = TaskModel::load(Task::Pusher, None).unwrap();
+    let worker = WorkerConfig { n_envs: 4, threads: 1, fragment_steps: 64, seed: 3, backpressure: None, max_fragments: None };
+    let actor = {
+        let (s, z) = (stop.clone(), ZenohArgs::loopback(run, None, Some(port)));
+        std::thread::spawn(move || trgail::run::actor::run("actor-0", tm, worker, &z, None, s))
+    };
+    let summary = learner.join().unwrap().unwrap();
+    stop.store(true, Ordering::Relaxed);
+    actor.join().unwrap().unwrap();
+    expert.join().unwrap();
+    let disc = serde_json::to_value(disc.join().unwrap().unwrap()).unwrap();
+    eprintln!("learner {summary}\ndiscriminator {disc}");
+    // All three trajectories (100 steps each) reached the late joiner, once each.
+    assert_eq!(disc["expert_rows"].as_u64(), Some(300), "{disc}");
+    assert!(disc["train_steps"].as_u64().unwrap() > 0, "{disc}");
+    assert!(summary["env_steps"].as_u64().unwrap() >= 4096, "{summary}");
+    // Every update used a discriminator snapshot and logged both reward parts.
+    let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    let versions = column(&csv, "disc_version");
+    assert!(!versions.is_empty() && versions.iter().all(|v| v.parse::<u64>().is_ok()), "{csv}");
+    let il: Vec<f64> = column(&csv, "r_il").iter().map(|v| v.parse().unwrap()).collect();
+    assert!(il.iter().all(|&v| v < 0.0), "log D of agent data is negative: {il:?}");
+    // The discriminator checkpointed.
+    assert!(dir.join("disc").join("latest").is_dir());
+}
+
+#[test]
+fn embedded_train_runs_every_algorithm() {
+    for algo in [Algo::Trgail, Algo::Gail, Algo::Ppo, Algo::Bc, Algo::BcPpo] {
+        let dir = temp_dir(&format!("algo-{}", algo.name().replace('+', "-")));
+        let mut cfg = trgail_config(2048, 2);
+        cfg.algo = algo;
+        cfg.bc.steps = 100;
+        cfg.record = false;
+        let s = trgail::commands::train::train_embedded(&cfg, &dir, None, false, Arc::new(AtomicBool::new(false)))
+            .unwrap_or_else(|e| panic!("{algo}: {e:#}"));
+        assert_eq!(s["algo"], algo.name(), "{s}");
+        assert!(s["final_eval"]["mean_score"].is_number(), "{algo}: {s}");
+        assert_eq!(s.get("discriminator").is_some(), algo.uses_discriminator(), "{algo}: {s}");
+        let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+        if algo == Algo::Bc {
+            // BC only: the actors evaluate each round's policy; the learner never runs PPO.
+            assert!(column(&csv, "policy_loss").iter().all(|v| v == "NaN"), "{csv}");
+            assert!(column(&csv, "bc_nll").iter().all(|v| v.parse::<f64>().is_ok_and(f64::is_finite)), "{csv}");
+        }
+        assert!(dir.join("curve.svg").is_file());
+    }
+}
+
+#[test]
+fn bad_demonstrations_are_refused_with_clear_errors() {
+    let dir = temp_dir("bad-demos");
+    let pusher = concat!(env!("CARGO_MANIFEST_DIR"), "/data/demos/pusher.mcap");
+    let cases: [(&[&str], &str); 3] = [
+        (&["expert-stream", "--task", "striker", "--demos", pusher, "--seconds", "1"], "holds pusher demonstrations"),
+        (&["expert-stream", "--task", "pusher", "--trajectories", "16", "--seconds", "1"], "16 were asked for"),
+        (&["expert-stream", "--demos", "/no/such/demos.mcap", "--seconds", "1"], "/no/such/demos.mcap"),
+    ];
+    for (args, want) in cases {
+        let out = trgail(args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} succeeded");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    // Not an MCAP file; and a demonstrations file of another protocol version.
+    let junk = dir.join("junk.mcap");
+    std::fs::write(&junk, b"not mcap at all").unwrap();
+    let out = trgail(&["train", "--demos", junk.to_str().unwrap(), "--steps", "512", "--no-progress", "--no-record"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("not an MCAP file"), "{err}");
+}
