@@ -9,30 +9,60 @@ use trgail_actor::Task;
 /// `trgail experiment ...`
 #[derive(Debug, Subcommand)]
 pub enum ExperimentCommand {
-    /// Train every combination of task × demonstration trajectories × algorithm × seed
-    /// (resumable: finished runs are kept and skipped), then write the results table
-    /// beside the paper's numbers: OUT/paper-table.md and OUT/paper-table.json.
+    /// Train the grid task × demonstration trajectories × algorithm × seed, then write
+    /// the results table beside the paper's numbers.
+    ///
+    /// Each run is an embedded `trgail train` (as `trgail train --config FILE --task T
+    /// --algo A --trajectories K --seed S`) with the grid's values on top of --config (or
+    /// the defaults). ppo uses no demonstrations, so it runs once per task and seed and
+    /// its result fills every trajectory column.
+    ///
+    /// Files under --out: runs/NAME/ (each run's directory), cells/NAME.json (the
+    /// result of each finished run), paper-table.md and paper-table.json (the table, from
+    /// every cell found). NAME is TASK-ALGO-Ktraj-seedS ('+' written '-'; ppo:
+    /// TASK-ppo-seedS).
+    ///
+    /// Resumable: finished runs are skipped ("cached"), so after a stop (Ctrl-C, a crash)
+    /// the same command continues; a damaged cell file is run again. A cell made with
+    /// other settings (say, another --steps) is never silently reused: the command
+    /// refuses to start until you pick another --out or delete those cell files.
+    /// --dry-run lists what would run and rebuilds the table.
+    ///
+    /// Example, a quick look: trgail experiment paper --tasks pusher --trajectories 1
+    /// --algos trgail,ppo --seeds 1 --steps 100000 --eval-episodes 10 --out results-quick
     Paper(PaperArgs),
 }
 
-/// `trgail experiment paper`
-///
-/// Every run is an embedded `trgail train` with the grid's task, algorithm, number of
-/// demonstrations and seed on top of `--config` (or the defaults). Layout of `--out`:
-/// `runs/<name>/` (each run's directory), `cells/<name>.json` (the result of each
-/// finished run; kept between invocations, so re-running the same command continues
-/// where it stopped), `paper-table.json` and `paper-table.md`.
+/// `trgail experiment paper` (the grid, the output directory and the run settings).
 #[derive(Debug, Args)]
 pub struct PaperArgs {
     /// Tasks, comma-separated: pusher, striker, thrower.
-    #[arg(long, value_delimiter = ',', value_parser = parse_task, default_value = "pusher,striker,thrower")]
+    #[arg(
+        long,
+        value_name = "TASK,...",
+        value_delimiter = ',',
+        value_parser = parse_task,
+        default_value = "pusher,striker,thrower"
+    )]
     pub tasks: Vec<Task>,
     /// Numbers of demonstration trajectories, comma-separated (the table's columns; each ≥ 1).
-    #[arg(long, value_name = "K,...", value_delimiter = ',', value_parser = parse_trajectories, default_value = "1,5,10,15")]
+    #[arg(
+        long,
+        value_name = "K,...",
+        value_delimiter = ',',
+        value_parser = parse_trajectories,
+        default_value = "1,5,10,15"
+    )]
     pub trajectories: Vec<usize>,
     /// Algorithms, comma-separated: trgail, gail, ppo, bc, bc+ppo. ppo uses no
     /// demonstrations, so it runs once per task and seed and fills every column.
-    #[arg(long, value_delimiter = ',', value_parser = parse_algo, default_value = "trgail,gail,ppo,bc,bc+ppo")]
+    #[arg(
+        long,
+        value_name = "ALGO,...",
+        value_delimiter = ',',
+        value_parser = parse_algo,
+        default_value = "trgail,gail,ppo,bc,bc+ppo"
+    )]
     pub algos: Vec<Algo>,
     /// Number of seeds: runs seeds 0, 1, …, S−1.
     #[arg(long, value_name = "S", value_parser = parse_seed_count, default_value_t = 2)]
@@ -41,7 +71,7 @@ pub struct PaperArgs {
     #[arg(long, value_name = "SEED,...", value_delimiter = ',', conflicts_with = "seeds")]
     pub seed_list: Option<Vec<u64>>,
     /// Env steps per run [default: the config's steps, 1000000].
-    #[arg(long, value_parser = parse_steps)]
+    #[arg(long, value_name = "N", value_parser = parse_steps)]
     pub steps: Option<u64>,
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR", default_value = "results")]
@@ -52,7 +82,7 @@ pub struct PaperArgs {
     pub config: Option<PathBuf>,
     /// Episodes of the deterministic evaluation of each run's best and final policy
     /// [default: the config's eval_episodes, 100].
-    #[arg(long, value_parser = parse_eval_episodes)]
+    #[arg(long, value_name = "N", value_parser = parse_eval_episodes)]
     pub eval_episodes: Option<usize>,
     /// Record each run's traffic to runs/<name>/log.mcap (large; off by default).
     #[arg(long)]
@@ -121,8 +151,22 @@ mod tests {
     #[test]
     fn experiment_lists_are_comma_separated() {
         let a = parse(&[
-            "--tasks", "striker,pusher", "--trajectories", "5,1", "--algos", "bc+ppo,ppo", "--seed-list", "3,7",
-            "--steps", "2000", "--eval-episodes", "5", "--out", "r", "--record", "--dry-run",
+            "--tasks",
+            "striker,pusher",
+            "--trajectories",
+            "5,1",
+            "--algos",
+            "bc+ppo,ppo",
+            "--seed-list",
+            "3,7",
+            "--steps",
+            "2000",
+            "--eval-episodes",
+            "5",
+            "--out",
+            "r",
+            "--record",
+            "--dry-run",
         ])
         .unwrap();
         assert_eq!(a.tasks, vec![Task::Striker, Task::Pusher]);

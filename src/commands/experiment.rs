@@ -316,13 +316,13 @@ pub fn cell_status(text: Option<&str>, spec: &RunSpec, cfg: &TrainConfig) -> Cel
     }
     let old: TrainConfig = match serde_json::from_value(record.config.clone()) {
         Ok(c) => c,
-        Err(e) => return CellStatus::Stale(format!("its config is not readable by this version ({e})")),
+        Err(e) => return CellStatus::Stale(format!("made by a version whose config this one cannot read ({e})")),
     };
     let differing = config_differences(&TrainConfig { record: cfg.record, ..old }, cfg);
     if differing.is_empty() {
         CellStatus::Cached(Box::new(record))
     } else {
-        CellStatus::Stale(format!("other settings: {}", differing.join(", ")))
+        CellStatus::Stale(format!("made with other settings: {}", differing.join(", ")))
     }
 }
 
@@ -425,7 +425,11 @@ fn cell<'a>(records: &'a [CellRecord], task: &str, algo: Algo, trajectories: usi
 }
 
 fn seeds_text(n: usize) -> String {
-    if n == 1 { "1 seed".into() } else { format!("{n} seeds") }
+    if n == 1 {
+        "1 seed".into()
+    } else {
+        format!("{n} seeds")
+    }
 }
 
 fn paper_text(v: Option<f64>) -> String {
@@ -453,16 +457,19 @@ fn steps_text(s: f64) -> String {
     }
 }
 
-/// Mean steps and seconds to 90 % over the seeds that got there, and how many did.
+/// Mean steps and seconds to 90 % over the seeds that got there, and how many of the
+/// seeds with a positive score did (90 % of 0 is no target).
 fn speed_cell(records: &[&CellRecord]) -> String {
     if records.is_empty() {
         return "—".into();
     }
-    let reached: Vec<(f64, f64)> = records
-        .iter()
-        .filter_map(|r| Some((r.steps_to_90? as f64, r.wall_s_to_90?)))
-        .collect();
-    let of = format!("({}/{} reached)", reached.len(), records.len());
+    let scored: Vec<&&CellRecord> = records.iter().filter(|r| r.score > 0.0).collect();
+    if scored.is_empty() {
+        return "score 0".into();
+    }
+    let reached: Vec<(f64, f64)> =
+        scored.iter().filter_map(|r| Some((r.steps_to_90? as f64, r.wall_s_to_90?))).collect();
+    let of = format!("({}/{} reached)", reached.len(), scored.len());
     if reached.is_empty() {
         return format!("never {of}");
     }
@@ -491,7 +498,11 @@ fn row(out: &mut String, name: &str, cells: impl IntoIterator<Item = String>) {
 }
 
 fn row_name(algo: Algo) -> String {
-    if algo.uses_demos() { algo.name().to_string() } else { format!("{} ¹", algo.name()) }
+    if algo.uses_demos() {
+        algo.name().to_string()
+    } else {
+        format!("{} ¹", algo.name())
+    }
 }
 
 /// The Markdown table of `records`: per task, scores (ours mean ± sd over seeds / the
@@ -523,7 +534,12 @@ pub fn render_markdown(
         })
         .count();
     if other > 0 {
-        let _ = writeln!(out, "**Note:** {other} of the {} runs used another budget or number of evaluation episodes (see paper-table.json).\n", records.len());
+        let _ = writeln!(
+            out,
+            "**Note:** {other} of the {} runs used another budget or number of evaluation episodes \
+             (see paper-table.json).\n",
+            records.len()
+        );
     }
     out.push_str(
         "Score: the best policy's mean episode score (0–100) over the evaluation episodes, \
@@ -531,7 +547,10 @@ pub fn render_markdown(
          \"—\": no result.\n",
     );
     if layout.algos.iter().any(|a| !a.uses_demos()) {
-        out.push_str("\n¹ uses no demonstrations: one run per task and seed, repeated in every column; the paper has no such row.\n");
+        out.push_str(
+            "\n¹ uses no demonstrations: one run per task and seed, repeated in every column; \
+             the paper has no such row.\n",
+        );
     }
     for task in &layout.tasks {
         let ks = &layout.trajectories;
@@ -540,14 +559,19 @@ pub fn render_markdown(
         table_head(&mut out, "algorithm", ks);
         row(&mut out, "Expert (paper)", ks.iter().map(|&k| paper_text(paper_score(task, None, k))));
         if ks.iter().any(|&k| demo_scores.contains_key(&(task.clone(), k))) {
-            let demos = ks.iter().map(|&k| demo_scores.get(&(task.clone(), k)).map_or("—".into(), |v| format!("{v:.1}")));
+            let demos =
+                ks.iter().map(|&k| demo_scores.get(&(task.clone(), k)).map_or("—".into(), |v| format!("{v:.1}")));
             row(&mut out, "Expert (our demos)", demos);
         }
         for &algo in &layout.algos {
             let cells = ks.iter().map(|&k| score_cell(&cell(records, task, algo, k), paper_score(task, Some(algo), k)));
             row(&mut out, &row_name(algo), cells);
         }
-        out.push_str("\n### Env steps / wall seconds until the training curve first reached 90 % of the run's score\n\n");
+        out.push_str(
+            "\n### Env steps / wall seconds until the training curve first reached 90 % of the run's score\n\n\
+             Mean over the seeds that reached it (training-episode score, trailing mean of 3 updates); \
+             seeds with score 0 are left out.\n\n",
+        );
         table_head(&mut out, "algorithm", ks);
         for &algo in &layout.algos {
             row(&mut out, &row_name(algo), ks.iter().map(|&k| speed_cell(&cell(records, task, algo, k))));
@@ -716,7 +740,7 @@ pub fn paper(args: &PaperArgs) -> anyhow::Result<()> {
                 CellStatus::Missing => "to run".to_string(),
                 CellStatus::Cached(r) => format!("cached (score {:.1})", r.score),
                 CellStatus::Corrupt(why) => format!("to run again: its cell file {why}"),
-                CellStatus::Stale(why) => format!("finished with {why}: a real run refuses to start"),
+                CellStatus::Stale(why) => format!("finished, but {why}; a real run refuses to start"),
             };
             println!("[{}/{total}] {}: {what}", i + 1, spec.label());
         }
@@ -739,7 +763,8 @@ pub fn paper(args: &PaperArgs) -> anyhow::Result<()> {
         .collect();
     if !stale.is_empty() {
         bail!(
-            "{} holds {} finished runs made with other settings, e.g. {}; use another --out, or delete those cell files to run them again",
+            "{} holds {} finished runs made with other settings, e.g. {}; use another --out, \
+             or delete those cell files to run them again",
             args.out.join("cells").display(),
             stale.len(),
             stale[0]
@@ -769,8 +794,8 @@ pub fn paper(args: &PaperArgs) -> anyhow::Result<()> {
         }
         let run_dir = args.out.join("runs").join(spec.name());
         let t0 = Instant::now();
-        let result = crate::commands::train::train_embedded(cfg, &run_dir, None, progress, stop.clone())
-            .and_then(|summary| {
+        let result =
+            crate::commands::train::train_embedded(cfg, &run_dir, None, progress, stop.clone()).and_then(|summary| {
                 if stop.load(Ordering::SeqCst) {
                     bail!("interrupted");
                 }
@@ -834,8 +859,9 @@ fn civil_from_days(days: i64) -> (i64, u32, u32) {
 fn machine() -> String {
     let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
     let model = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|t| {
-        t.lines()
-            .find_map(|l| l.strip_prefix("model name").and_then(|r| r.split_once(':')).map(|(_, v)| v.trim().to_string()))
+        t.lines().find_map(|l| {
+            l.strip_prefix("model name").and_then(|r| r.split_once(':')).map(|(_, v)| v.trim().to_string())
+        })
     });
     let model = model.map_or(String::new(), |m| format!(" ({m})"));
     format!("{}, {cpus} CPUs{model}", std::env::consts::ARCH)
@@ -896,7 +922,10 @@ mod tests {
         assert_eq!(g[1].label(), "pusher ppo (no demos) seed 0");
         assert_eq!(g[0].label(), "pusher trgail 1 traj seed 0");
         let cfg = g[3].config(&TrainConfig { steps: 77, ..TrainConfig::default() });
-        assert_eq!((cfg.task.as_str(), cfg.algo, cfg.trajectories, cfg.seed, cfg.steps), ("pusher", Algo::Trgail, 5, 0, 77));
+        assert_eq!(
+            (cfg.task.as_str(), cfg.algo, cfg.trajectories, cfg.seed, cfg.steps),
+            ("pusher", Algo::Trgail, 5, 0, 77)
+        );
         assert_eq!(unique(&[3, 1, 3, 2, 1]), vec![3, 1, 2]);
     }
 
@@ -1012,6 +1041,8 @@ mod tests {
         assert!(md.contains("| bc | — / paper 0.0 | 3.3 (1 seed) / paper 1.4 |"), "{md}");
         assert!(md.contains("| trgail | 400k steps / 40 s (2/2 reached) | — |"), "{md}");
         assert!(md.contains("| ppo ¹ | never (0/1 reached) | never (0/1 reached) |"), "{md}");
+        let zero = [record("pusher", Algo::Gail, 1, 0, 0.0, None)];
+        assert_eq!(speed_cell(&zero.iter().collect::<Vec<_>>()), "score 0");
         assert!(md.contains("| bc | — | 2k steps / 1 s (1/1 reached) |"), "{md}");
         assert!(!md.contains("Note:"), "{md}");
         // A record of another budget is flagged; a task outside the grid gets its own table.
@@ -1024,7 +1055,11 @@ mod tests {
         assert_eq!(layout.trajectories, [1, 5, 10]);
         let md = render_markdown(&more, &layout, &header(), &BTreeMap::new());
         assert!(md.contains("**Note:** 1 of the 5 runs"), "{md}");
-        assert!(md.contains("## Thrower") && md.contains("| gail | — / paper 2.5 | — / paper 57.2 | 80.0 (1 seed) / paper 82.6 |"), "{md}");
+        assert!(
+            md.contains("## Thrower")
+                && md.contains("| gail | — / paper 2.5 | — / paper 57.2 | 80.0 (1 seed) / paper 82.6 |"),
+            "{md}"
+        );
         assert!(!md.contains("our demos"), "{md}");
     }
 
@@ -1060,7 +1095,8 @@ mod tests {
         let b = record("pusher", Algo::BcPpo, 5, 1, 2.0, Some((10, 1.0)));
         let c = record("pusher", Algo::Trgail, 5, 0, 3.0, None);
         for r in [&a, &b, &c] {
-            let spec = RunSpec { task: r.task.parse().unwrap(), algo: r.algo, trajectories: r.trajectories, seed: r.seed };
+            let spec =
+                RunSpec { task: r.task.parse().unwrap(), algo: r.algo, trajectories: r.trajectories, seed: r.seed };
             write_atomic(&dir.join(format!("{}.json", spec.name())), &serde_json::to_string(r).unwrap()).unwrap();
         }
         std::fs::write(dir.join("broken.json"), "{").unwrap();
