@@ -121,13 +121,13 @@ impl Default for DiscSettings {
     fn default() -> Self {
         DiscSettings {
             lr: 3e-4,
-            batch: 256,
+            batch: 512,
             hidden: vec![64, 64],
             grad_penalty: 0.0,
             entropy_bonus: 0.0,
             agent_replay: 50_000,
-            samples_per_step: 128,
-            publish_every: 8,
+            samples_per_step: 512,
+            publish_every: 2,
         }
     }
 }
