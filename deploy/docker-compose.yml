@@ -13,8 +13,19 @@ services:
     image: trgail:latest
     depends_on: [router]
     command: ["learner", "--zenoh-mode", "client", "--connect", "tcp/router:7447", "--run", "compose",
-              "--task", "pusher", "--reward", "dense", "--steps", "1000000",
+              "--task", "pusher", "--algo", "trgail", "--trajectories", "1", "--steps", "1000000",
               "--steps-per-update", "4096", "--run-dir", "/runs/compose"]
+    volumes: ["../runs:/runs"]
+  expert-stream:
+    image: trgail:latest
+    depends_on: [router]
+    command: ["expert-stream", "--zenoh-mode", "client", "--connect", "tcp/router:7447", "--run", "compose",
+              "--task", "pusher", "--trajectories", "1"]
+  discriminator:
+    image: trgail:latest
+    depends_on: [router]
+    command: ["discriminator", "--zenoh-mode", "client", "--connect", "tcp/router:7447", "--run", "compose",
+              "--task", "pusher", "--run-dir", "/runs/compose"]
     volumes: ["../runs:/runs"]
   actor:
     image: trgail:latest

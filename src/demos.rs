@@ -72,7 +72,7 @@ fn read_from(reader: &LogReader) -> anyhow::Result<Vec<ExpertBatch>> {
         }
         if m.encoding != message_encoding() {
             failure = Some(format!(
-                "demonstrations in encoding {:?}, this build reads {:?}",
+                "demonstrations of another protocol version (encoding {:?}); this build reads {:?}",
                 m.encoding,
                 message_encoding()
             ));

@@ -123,10 +123,22 @@ fn bad_demonstrations_are_refused_with_clear_errors() {
         assert!(err.contains(want), "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{err}");
     }
-    // Not an MCAP file; and a demonstrations file of another protocol version.
+    // Not an MCAP file.
     let junk = dir.join("junk.mcap");
     std::fs::write(&junk, b"not mcap at all").unwrap();
     let out = trgail(&["train", "--demos", junk.to_str().unwrap(), "--steps", "512", "--no-progress", "--no-record"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("not an MCAP file"), "{err}");
+    // A demonstrations file written by another protocol version.
+    let demo = trgail::demos::load(None, Task::Pusher, 1).unwrap().remove(0);
+    let mut bytes = trgail_proto::encode(&demo).unwrap();
+    bytes[4..6].copy_from_slice(&(trgail_proto::PROTOCOL_VERSION + 1).to_le_bytes());
+    let future = dir.join("future.mcap");
+    let mut w = trgail::record::LogWriter::create(&future).unwrap();
+    w.write_sample("trgail/demos/expert", &bytes, 1).unwrap();
+    w.finish().unwrap();
+    let out = trgail(&["expert-stream", "--demos", future.to_str().unwrap(), "--seconds", "1"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("version"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
 }

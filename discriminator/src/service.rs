@@ -271,8 +271,12 @@ impl DiscService {
         self.cfg.samples_per_step.max(1)
     }
 
+    /// Enough new agent data for a step, and data of both kinds. The very first step needs
+    /// only some agent data: the learner waits for a first snapshot, and actors held back by
+    /// backpressure may not produce a whole step's worth before it.
     fn can_train(&self) -> bool {
-        self.credit >= self.samples_per_step()
+        let first = self.train_steps == 0 && self.credit > 0;
+        (first || self.credit >= self.samples_per_step())
             && self.disc.expert_len() > 0
             && self.disc.agent_len() > 0
     }
@@ -380,7 +384,7 @@ impl DiscService {
     /// One training step, and the publish / report / checkpoint it may be due for.
     fn train(&mut self, io: &mut dyn DiscIo, start: Instant) -> Result<(), DiscError> {
         let m = self.disc.train_step()?;
-        self.credit -= self.samples_per_step();
+        self.credit = self.credit.saturating_sub(self.samples_per_step());
         self.train_steps += 1;
         self.window.add(&m);
         // The first step is published at once: a learner waiting for its first snapshot
@@ -733,9 +737,10 @@ mod tests {
         // Stopped before anything was read: nothing to publish.
         assert_eq!((summary.train_steps, summary.publishes), (0, 0));
         let summary = run(&mut s, &mut io);
-        // 2 steps, no cadence publish (every 100), one final snapshot with its metrics.
-        assert_eq!((summary.train_steps, summary.publishes), (2, 1));
-        assert_eq!(io.reports.len(), 1);
-        assert_eq!(io.reports[0].train_steps, 2);
+        // 2 steps: the first step's snapshot, no cadence publish (every 100), then the final
+        // snapshot, each with its metrics.
+        assert_eq!((summary.train_steps, summary.publishes), (2, 2));
+        let reported: Vec<u64> = io.reports.iter().map(|m| m.train_steps).collect();
+        assert_eq!(reported, [1, 2]);
     }
 }

@@ -35,6 +35,34 @@ pub type AliveEvents = Receiver<(String, bool)>;
 /// The latest encoded message of a key, served to late joiners by a queryable.
 pub type LatestSlot = Arc<Mutex<Option<Arc<Vec<u8>>>>>;
 
+/// A publisher whose latest message is also served to late joiners by a queryable on the
+/// same key (policy and discriminator snapshots).
+pub struct LatestPublisher {
+    publisher: Publisher<'static>,
+    latest: LatestSlot,
+    _queryable: Queryable<()>,
+}
+
+impl LatestPublisher {
+    /// Declares the publisher and the queryable on `key`.
+    pub fn new(bus: &Bus, key: &str) -> anyhow::Result<LatestPublisher> {
+        let latest = LatestSlot::default();
+        Ok(LatestPublisher { publisher: bus.publisher(key)?, _queryable: bus.serve_latest(key, latest.clone())?, latest })
+    }
+
+    /// Publishes `msg` and keeps its bytes for late joiners; returns them.
+    pub fn put<M: Message>(&self, bus: &Bus, msg: &M) -> Result<Arc<Vec<u8>>, String> {
+        let bytes = bus.put(&self.publisher, msg).map_err(|e| format!("{e:#}"))?;
+        *self.latest.lock().unwrap_or_else(PoisonError::into_inner) = Some(bytes.clone());
+        Ok(bytes)
+    }
+
+    /// The bytes of the last message published, if any.
+    pub fn latest(&self) -> Option<Arc<Vec<u8>>> {
+        self.latest.lock().unwrap_or_else(PoisonError::into_inner).clone()
+    }
+}
+
 /// A set of encoded messages served to every query (see [`Bus::serve_all`]).
 pub type SharedSet = Arc<Mutex<Vec<Arc<Vec<u8>>>>>;
 

@@ -5,14 +5,14 @@
 //! - [`ExpertServer`]: publishes demonstration batches on the expert key and answers every
 //!   query with all of them, so a discriminator that joins late still gets every batch.
 
-use super::bus::{Bus, Incoming, LatestSlot, SharedSet};
+use super::bus::{Bus, Incoming, LatestPublisher, SharedSet};
 use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
 use std::sync::{Arc, PoisonError};
 use std::time::{Duration, Instant};
 use trgail_discriminator::{DiscIncoming, DiscIo};
 use trgail_proto::{DiscMetrics, DiscriminatorSnapshot, ExpertBatch, Header, RolloutFragment};
 use zenoh::liveliness::LivelinessToken;
-use zenoh::pubsub::{Publisher, Subscriber};
+use zenoh::pubsub::Subscriber;
 use zenoh::query::Queryable;
 
 /// How long the discriminator waits for the expert stream's replies to one query.
@@ -25,9 +25,7 @@ pub struct DiscLink {
     bus: Arc<Bus>,
     rx: Receiver<DiscIncoming>,
     _subs: [Subscriber<()>; 2],
-    publisher: Publisher<'static>,
-    latest: LatestSlot,
-    _queryable: Queryable<()>,
+    snapshots: LatestPublisher,
     _alive: LivelinessToken,
     metrics_key: String,
     /// Expert batches fetched by query, handed out before the channel.
@@ -56,15 +54,12 @@ impl DiscLink {
         let expert = bus.subscribe_with::<ExpertBatch, _>(&keys.expert(), move |i| {
             let _ = tx2.send(refused(i, DiscIncoming::Expert));
         })?;
-        let latest = LatestSlot::default();
         Ok(DiscLink {
-            publisher: bus.publisher(&keys.disc())?,
-            _queryable: bus.serve_latest(&keys.disc(), latest.clone())?,
+            snapshots: LatestPublisher::new(&bus, &keys.disc())?,
             _alive: bus.alive_token("discriminator")?,
             metrics_key: keys.metrics("discriminator")?,
             _subs: [agent, expert],
             rx,
-            latest,
             bus,
             fetched: Vec::new(),
             expert_seen: false,
@@ -112,9 +107,7 @@ impl DiscIo for DiscLink {
     }
 
     fn publish(&mut self, snap: DiscriminatorSnapshot) -> Result<(), String> {
-        let bytes = self.bus.put(&self.publisher, &snap).map_err(|e| format!("{e:#}"))?;
-        *self.latest.lock().unwrap_or_else(PoisonError::into_inner) = Some(bytes);
-        Ok(())
+        self.snapshots.put(&self.bus, &snap).map(drop)
     }
 
     fn report(&mut self, m: &DiscMetrics) {

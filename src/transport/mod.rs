@@ -12,6 +12,6 @@ mod imitation;
 mod roles;
 
 pub use args::{free_port, ZenohArgs};
-pub use bus::{Bus, Incoming, LatestSlot, SharedSet};
+pub use bus::{Bus, Incoming, LatestPublisher, LatestSlot, SharedSet};
 pub use imitation::{DiscLink, ExpertServer};
 pub use roles::{actor_links, LearnerLink, PolicyInbox, ReportHook, RolloutOutbox};

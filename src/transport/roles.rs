@@ -1,15 +1,14 @@
 //! The actor's and the learner's transport, implemented over a [`Bus`].
 
-use super::bus::{Bus, Incoming, LatestSlot};
+use super::bus::{Bus, Incoming, LatestPublisher};
 use std::sync::mpsc::{Receiver, RecvTimeoutError};
-use std::sync::{Arc, PoisonError};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 use trgail_actor::{PolicySource, RolloutSink};
 use trgail_learner::{LearnerIo, UpdateReport};
 use trgail_proto::{DiscriminatorSnapshot, EpisodeSummary, Header, PolicySnapshot, RolloutFragment};
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::{Publisher, Subscriber};
-use zenoh::query::Queryable;
 
 /// How often a waiting actor asks for the current snapshot.
 const FETCH_EVERY: Duration = Duration::from_millis(250);
@@ -109,9 +108,7 @@ pub struct LearnerLink {
     bus: Arc<Bus>,
     frag_rx: Receiver<Incoming<RolloutFragment>>,
     _frag_sub: Subscriber<()>,
-    policy: Publisher<'static>,
-    latest: LatestSlot,
-    _queryable: Queryable<()>,
+    policy: LatestPublisher,
     _alive: LivelinessToken,
     metrics_key: String,
     on_report: ReportHook,
@@ -160,17 +157,14 @@ impl LearnerLink {
     pub fn new(bus: Arc<Bus>, on_report: ReportHook) -> anyhow::Result<LearnerLink> {
         let keys = bus.keys().clone();
         let (sub, frag_rx) = bus.subscribe::<RolloutFragment>(&keys.rollout_all())?;
-        let latest = LatestSlot::default();
         let (disc_sub, disc_rx) = bus.subscribe::<DiscriminatorSnapshot>(&keys.disc())?;
         Ok(LearnerLink {
             disc: DiscInbox { rx: disc_rx, _sub: disc_sub, got_one: false, last_fetch: None },
-            policy: bus.publisher(&keys.policy())?,
-            _queryable: bus.serve_latest(&keys.policy(), latest.clone())?,
+            policy: LatestPublisher::new(&bus, &keys.policy())?,
             _alive: bus.alive_token("learner")?,
             metrics_key: keys.metrics("learner")?,
             _frag_sub: sub,
             frag_rx,
-            latest,
             bus,
             on_report,
         })
@@ -194,9 +188,7 @@ impl LearnerIo for LearnerLink {
     }
 
     fn publish_snapshot(&mut self, snapshot: PolicySnapshot) -> Result<(), String> {
-        let bytes = self.bus.put(&self.policy, &snapshot).map_err(|e| format!("{e:#}"))?;
-        *self.latest.lock().unwrap_or_else(PoisonError::into_inner) = Some(bytes);
-        Ok(())
+        self.policy.put(&self.bus, &snapshot).map(drop)
     }
 
     fn poll_disc(&mut self) -> Option<DiscriminatorSnapshot> {
@@ -207,8 +199,7 @@ impl LearnerIo for LearnerLink {
         if let Ok(v) = serde_json::to_value(report) {
             self.bus.put_json(&self.metrics_key, &v);
         }
-        let latest = self.latest.lock().unwrap_or_else(PoisonError::into_inner).clone();
-        if let Some(bytes) = latest {
+        if let Some(bytes) = self.policy.latest() {
             (self.on_report)(report, &bytes);
         }
     }

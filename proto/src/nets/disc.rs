@@ -17,9 +17,10 @@
 //! [`tanh_f32`]: super::tanh_f32
 
 use super::error::NetError;
+use super::inference::Dense;
 use super::normalize::ObsNormalizer;
 use super::tanh::tanh_in_place;
-use super::weights::{load_checked, F32Tensor};
+use super::weights::load_checked;
 use crate::disc_snapshot::DiscriminatorSnapshot;
 use crate::message::Message;
 
@@ -56,48 +57,6 @@ pub fn clip_action(v: f32, lo: f32, hi: f32) -> f32 {
     }
 }
 
-/// A dense layer `y = x · Wᵀ + b`, with `W` stored transposed so each input adds a contiguous
-/// row into the outputs (a loop that vectorizes over the outputs).
-#[derive(Debug, Clone)]
-struct Layer {
-    /// wt: [input, output] f32.
-    wt: Vec<f32>,
-    /// bias: \[output\] f32.
-    bias: Vec<f32>,
-}
-
-impl Layer {
-    /// From a checked `[output, input]` weight and `[output]` bias.
-    fn new(weight: &F32Tensor, bias: &F32Tensor) -> Self {
-        let (output, input) = (bias.data.len(), weight.data.len() / bias.data.len().max(1));
-        let mut wt = vec![0.0; input * output];
-        for (o, row) in weight.data.chunks_exact(input.max(1)).enumerate() {
-            for (i, &w) in row.iter().enumerate() {
-                wt[i * output + o] = w;
-            }
-        }
-        Self {
-            wt,
-            bias: bias.data.clone(),
-        }
-    }
-
-    fn output(&self) -> usize {
-        self.bias.len()
-    }
-
-    /// One row: x \[input\] → y \[output\] (`y = b`, then `y += x_i · Wᵀ[i]` for each input in
-    /// order).
-    #[inline(always)]
-    fn forward(&self, x: &[f32], y: &mut [f32]) {
-        y.copy_from_slice(&self.bias);
-        for (&xi, w) in x.iter().zip(self.wt.chunks_exact(self.output().max(1))) {
-            for (yj, &wj) in y.iter_mut().zip(w) {
-                *yj += xi * wj;
-            }
-        }
-    }
-}
 
 /// A discriminator snapshot ready to score (obs, action) pairs.
 #[derive(Debug, Clone)]
@@ -109,7 +68,7 @@ pub struct DiscScorer {
     act_low: Vec<f32>,
     act_high: Vec<f32>,
     /// Hidden layers, then the one-output head.
-    layers: Vec<Layer>,
+    layers: Vec<Dense>,
 }
 
 impl DiscScorer {
@@ -125,8 +84,8 @@ impl DiscScorer {
         let norm = ObsNormalizer::from_state(snap.obs_norm.clone(), snap.obs_dim)
             .map_err(NetError::ObsNorm)?;
         let get = |name: String| tensors.get(&name).ok_or(NetError::MissingTensor { name });
-        let layer = |name: &str| -> Result<Layer, NetError> {
-            Ok(Layer::new(
+        let layer = |name: &str| -> Result<Dense, NetError> {
+            Ok(Dense::new(
                 get(format!("{DISC_PREFIX}.{name}.weight"))?,
                 get(format!("{DISC_PREFIX}.{name}.bias"))?,
             ))
@@ -216,7 +175,7 @@ impl DiscScorer {
         let width = self
             .layers
             .iter()
-            .map(Layer::output)
+            .map(Dense::output)
             .max()
             .unwrap_or(1)
             .max(od + ad);

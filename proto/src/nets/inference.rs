@@ -23,9 +23,9 @@ use super::tanh::tanh_in_place;
 use super::weights::{load_checked, to_candle, F32Tensor};
 use crate::snapshot::PolicySnapshot;
 
-/// A dense layer for the forward pass: `y = x · Wᵀ + b`.
+/// A dense layer for the forward pass: `y = x · Wᵀ + b` (also the discriminator scorer's).
 #[derive(Debug, Clone)]
-struct Dense {
+pub(crate) struct Dense {
     /// w: [output, input] f32, as stored: rows for the dot-product form.
     w: Vec<f32>,
     /// wt: [input, output] f32, `W` transposed: contiguous outputs for the blocked form.
@@ -36,7 +36,7 @@ struct Dense {
 
 impl Dense {
     /// From a `[output, input]` weight and an `[output]` bias.
-    fn new(weight: &F32Tensor, bias: &F32Tensor) -> Self {
+    pub(crate) fn new(weight: &F32Tensor, bias: &F32Tensor) -> Self {
         let (output, input) = (weight.shape[0], weight.shape[1]);
         let mut wt = vec![0.0; input * output];
         for o in 0..output {
@@ -51,7 +51,7 @@ impl Dense {
         }
     }
 
-    fn output(&self) -> usize {
+    pub(crate) fn output(&self) -> usize {
         self.bias.len()
     }
 
@@ -63,7 +63,7 @@ impl Dense {
     /// order of operations is fixed by this code, not by the vector width the compiler picks,
     /// so every build computes the same bits.
     #[inline(always)]
-    fn forward(&self, x: &[f32], y: &mut [f32]) {
+    pub(crate) fn forward(&self, x: &[f32], y: &mut [f32]) {
         let out = self.output();
         let blocked = out - out % LANES;
         for j0 in (0..blocked).step_by(LANES) {
