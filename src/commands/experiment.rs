@@ -615,6 +615,8 @@ struct Plan {
     trajectories: Vec<usize>,
     header: TableHeader,
     demo_scores: BTreeMap<(String, usize), f64>,
+    /// Where the demonstrations come from (for tasks of earlier grids found in `cells/`).
+    demos: Option<std::path::PathBuf>,
 }
 
 impl Plan {
@@ -622,7 +624,20 @@ impl Plan {
     fn write_table(&self, out: &Path) -> anyhow::Result<(String, usize)> {
         let records = load_records(&out.join("cells"))?;
         let layout = Layout::new(&self.tasks, &self.algos, &self.trajectories, &records);
-        let md = render_markdown(&records, &layout, &self.header, &self.demo_scores);
+        // Cells of earlier grids may cover tasks and trajectory counts this one does not.
+        let mut demo_scores = self.demo_scores.clone();
+        let cfg = TrainConfig { demos: self.demos.clone(), ..TrainConfig::default() };
+        for name in &layout.tasks {
+            let Ok(task) = name.parse::<Task>() else { continue };
+            for &k in &layout.trajectories {
+                if let std::collections::btree_map::Entry::Vacant(e) = demo_scores.entry((name.clone(), k)) {
+                    if let Ok(score) = demo_score(&cfg, task, k) {
+                        e.insert(score);
+                    }
+                }
+            }
+        }
+        let md = render_markdown(&records, &layout, &self.header, &demo_scores);
         write_atomic(&out.join("paper-table.json"), &serde_json::to_string_pretty(&records)?)?;
         write_atomic(&out.join("paper-table.md"), &md)?;
         Ok((md, records.len()))
@@ -729,6 +744,7 @@ pub fn paper(args: &PaperArgs) -> anyhow::Result<()> {
             machine: machine(),
         },
         demo_scores,
+        demos: base.demos.clone(),
     };
     let cell_path = |spec: &RunSpec| args.out.join("cells").join(format!("{}.json", spec.name()));
     let statuses: Vec<CellStatus> = runs.iter().map(|(s, c)| check_cell(&cell_path(s), s, c)).collect();
