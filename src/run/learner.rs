@@ -117,6 +117,9 @@ impl LearnerRole {
             .with_context(|| format!("cannot create run directory {}", run_dir.display()))?;
         std::fs::write(run_dir.join("config.toml"), cfg.to_toml()?)
             .with_context(|| format!("write {}/config.toml", run_dir.display()))?;
+        if resume.is_some() && cfg.algo == crate::config::Algo::Bc {
+            anyhow::bail!("a bc run has nothing to resume (it takes seconds): run it again without --resume");
+        }
         let ppo = match resume {
             Some(dir) => {
                 let (ppo, _) = Ppo::load_checkpoint(dir).with_context(|| format!("cannot resume from {}", dir.display()))?;
@@ -140,7 +143,8 @@ impl LearnerRole {
                 total_steps: cfg.steps,
                 max_policy_lag: cfg.max_policy_lag,
                 reward: reward_config(cfg),
-                bc: bc_plan(cfg, &tm)?,
+                // A resumed checkpoint already holds the behaviour-cloned policy.
+                bc: if resume.is_some() { None } else { bc_plan(cfg, &tm)? },
                 disc_wait: idle_timeout,
                 checkpoint_every: cfg.checkpoint_every,
                 checkpoint_dir: Some(run_dir.join("checkpoints")),
