@@ -59,7 +59,7 @@ fn an_actor_on_another_host_trains_with_the_learner() {
     let hosts = Hosts::new();
     let dir = common::temp_dir("netns");
     let mut learner = hosts
-        .exec(&hosts.learner, &["learner", "--listen", "tcp/10.231.7.1:7447", "--run", "multihost", "--task", "thrower"])
+        .exec(&hosts.learner, &["learner", "--listen", "tcp/10.231.7.1:7447", "--run", "multihost", "--task", "thrower", "--algo", "ppo"])
         .args(["--steps", "2048", "--steps-per-update", "512", "--eval-episodes", "2", "--idle-timeout", "30", "--run-dir"])
         .arg(&dir)
         .stdout(Stdio::null())

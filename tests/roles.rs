@@ -28,7 +28,7 @@ fn learner_and_actor_processes_train_over_zenoh() {
     let endpoint = format!("tcp/127.0.0.1:{port}");
     let bin = env!("CARGO_BIN_EXE_trgail");
     let mut learner = Command::new(bin)
-        .args(["learner", "--listen", &endpoint, "--run", "twoproc", "--task", "pusher", "--steps", "3072"])
+        .args(["learner", "--listen", &endpoint, "--run", "twoproc", "--task", "pusher", "--algo", "ppo", "--steps", "3072"])
         .args(["--steps-per-update", "512", "--eval-episodes", "3", "--max-policy-lag", "1", "--idle-timeout", "30"])
         .arg("--run-dir")
         .arg(&dir)

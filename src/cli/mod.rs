@@ -28,7 +28,8 @@ pub struct Cli {
 /// Top-level subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Train a policy: learner and actors in one process, each with its own
+    /// Train a policy (TRGAIL by default; --algo for the baselines): learner,
+    /// discriminator, expert stream and actors in one process, each with its own
     /// zenoh session on loopback (no router needed).
     Train(TrainArgs),
     /// Run the learner role alone (actors connect to it over zenoh).
