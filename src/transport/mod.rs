@@ -9,9 +9,11 @@
 mod args;
 mod bus;
 mod imitation;
+mod inbox;
 mod roles;
 
 pub use args::{free_port, ZenohArgs};
 pub use bus::{Bus, Incoming, LatestPublisher, LatestSlot, SharedSet};
 pub use imitation::{DiscLink, ExpertServer};
+pub use inbox::{FetchPolicy, SnapshotInbox, Versioned};
 pub use roles::{actor_links, LearnerLink, PolicyInbox, ReportHook, RolloutOutbox};

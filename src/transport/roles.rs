@@ -1,27 +1,24 @@
 //! The actor's and the learner's transport, implemented over a [`Bus`].
 
 use super::bus::{Bus, Incoming, LatestPublisher};
+use super::inbox::{FetchPolicy, SnapshotInbox};
 use std::sync::mpsc::{Receiver, RecvTimeoutError};
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use trgail_actor::{PolicySource, RolloutSink};
 use trgail_learner::{LearnerIo, UpdateReport};
 use trgail_proto::{DiscriminatorSnapshot, EpisodeSummary, Header, PolicySnapshot, RolloutFragment};
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::{Publisher, Subscriber};
 
-/// How often a waiting actor asks for the current snapshot.
-const FETCH_EVERY: Duration = Duration::from_millis(250);
+/// A waiting actor asks the learner for the current snapshot every 250 ms.
+const POLICY_FETCH: FetchPolicy = FetchPolicy { every: Duration::from_millis(250), timeout: Duration::from_millis(500) };
+/// A learner without a discriminator snapshot asks for one every second.
+const DISC_FETCH: FetchPolicy = FetchPolicy { every: Duration::from_secs(1), timeout: Duration::from_millis(200) };
 
 /// An actor's inbound link: policy snapshots, from the subscription and,
 /// for a late joiner, from the learner's queryable.
-pub struct PolicyInbox {
-    bus: Arc<Bus>,
-    policy_rx: Receiver<Incoming<PolicySnapshot>>,
-    _policy_sub: Subscriber<()>,
-    newest: Option<u64>,
-    last_fetch: Option<Instant>,
-}
+pub struct PolicyInbox(SnapshotInbox<PolicySnapshot>);
 
 /// An actor's outbound link: fragments and episode summaries, plus its liveliness token.
 pub struct RolloutOutbox {
@@ -34,57 +31,19 @@ pub struct RolloutOutbox {
 /// Declares an actor's subscriptions, publishers and liveliness.
 pub fn actor_links(bus: Arc<Bus>) -> anyhow::Result<(PolicyInbox, RolloutOutbox)> {
     let keys = bus.keys().clone();
-    let (sub, policy_rx) = bus.subscribe::<PolicySnapshot>(&keys.policy())?;
+    let inbox = PolicyInbox(SnapshotInbox::new(bus.clone(), keys.policy(), POLICY_FETCH)?);
     let outbox = RolloutOutbox {
         fragments: bus.publisher(&keys.rollout(bus.sender())?)?,
         episodes: bus.publisher(&keys.episodes(bus.sender())?)?,
         _alive: bus.alive_token("actor")?,
-        bus: bus.clone(),
-    };
-    let inbox = PolicyInbox {
-        _policy_sub: sub,
-        policy_rx,
         bus,
-        newest: None,
-        last_fetch: None,
     };
     Ok((inbox, outbox))
 }
 
-impl PolicyInbox {
-    fn accept(&mut self, snap: PolicySnapshot) -> Option<PolicySnapshot> {
-        if self.newest.is_some_and(|v| snap.version <= v) {
-            return None;
-        }
-        self.newest = Some(snap.version);
-        Some(snap)
-    }
-}
-
 impl PolicySource for PolicyInbox {
     fn poll(&mut self) -> Option<PolicySnapshot> {
-        let mut best = None;
-        while let Ok(item) = self.policy_rx.try_recv() {
-            match item {
-                Incoming::Message(s) => {
-                    if let Some(s) = self.accept(s) {
-                        best = Some(s);
-                    }
-                }
-                Incoming::Rejected { key, error } => tracing::warn!("bad policy snapshot on {key}: {error}"),
-            }
-        }
-        if best.is_none() && self.newest.is_none() && self.last_fetch.is_none_or(|t| t.elapsed() > FETCH_EVERY) {
-            // Late joiner: ask the learner's queryable for the current snapshot.
-            self.last_fetch = Some(Instant::now());
-            let key = self.bus.keys().policy();
-            match self.bus.fetch_latest::<PolicySnapshot>(&key, Duration::from_millis(500)) {
-                Some(Ok(s)) => best = self.accept(s),
-                Some(Err(e)) => tracing::warn!("bad policy snapshot from {key}: {e}"),
-                None => {}
-            }
-        }
-        best
+        self.0.poll()
     }
 }
 
@@ -112,40 +71,9 @@ pub struct LearnerLink {
     _alive: LivelinessToken,
     metrics_key: String,
     on_report: ReportHook,
-    disc: DiscInbox,
-}
-
-/// The learner's inbound discriminator snapshots: the subscription, and the
-/// discriminator's queryable for a learner that joins (or resumes) late.
-struct DiscInbox {
-    rx: Receiver<Incoming<DiscriminatorSnapshot>>,
-    _sub: Subscriber<()>,
-    got_one: bool,
-    last_fetch: Option<Instant>,
-}
-
-impl DiscInbox {
-    fn poll(&mut self, bus: &Bus) -> Option<DiscriminatorSnapshot> {
-        let mut newest: Option<DiscriminatorSnapshot> = None;
-        while let Ok(item) = self.rx.try_recv() {
-            match item {
-                Incoming::Message(s) if newest.as_ref().is_none_or(|n| s.version > n.version) => newest = Some(s),
-                Incoming::Message(_) => {}
-                Incoming::Rejected { key, error } => tracing::warn!("bad discriminator snapshot on {key}: {error}"),
-            }
-        }
-        if newest.is_none() && !self.got_one && self.last_fetch.is_none_or(|t| t.elapsed() > FETCH_EVERY * 4) {
-            self.last_fetch = Some(Instant::now());
-            let key = bus.keys().disc();
-            match bus.fetch_latest::<DiscriminatorSnapshot>(&key, Duration::from_millis(200)) {
-                Some(Ok(s)) => newest = Some(s),
-                Some(Err(e)) => tracing::warn!("bad discriminator snapshot from {key}: {e}"),
-                None => {}
-            }
-        }
-        self.got_one |= newest.is_some();
-        newest
-    }
+    /// Discriminator snapshots, including the discriminator's queryable for a learner that
+    /// joins (or resumes) late.
+    disc: SnapshotInbox<DiscriminatorSnapshot>,
 }
 
 /// Called after every update with its report and the new snapshot's encoded bytes.
@@ -157,9 +85,8 @@ impl LearnerLink {
     pub fn new(bus: Arc<Bus>, on_report: ReportHook) -> anyhow::Result<LearnerLink> {
         let keys = bus.keys().clone();
         let (sub, frag_rx) = bus.subscribe::<RolloutFragment>(&keys.rollout_all())?;
-        let (disc_sub, disc_rx) = bus.subscribe::<DiscriminatorSnapshot>(&keys.disc())?;
         Ok(LearnerLink {
-            disc: DiscInbox { rx: disc_rx, _sub: disc_sub, got_one: false, last_fetch: None },
+            disc: SnapshotInbox::new(bus.clone(), keys.disc(), DISC_FETCH)?,
             policy: LatestPublisher::new(&bus, &keys.policy())?,
             _alive: bus.alive_token("learner")?,
             metrics_key: keys.metrics("learner")?,
@@ -192,7 +119,7 @@ impl LearnerIo for LearnerLink {
     }
 
     fn poll_disc(&mut self) -> Option<DiscriminatorSnapshot> {
-        self.disc.poll(&self.bus)
+        self.disc.poll()
     }
 
     fn report(&mut self, report: &UpdateReport) {
