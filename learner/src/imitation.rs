@@ -170,13 +170,12 @@ impl RewardComposer {
             };
             let mut rewards = Vec::with_capacity(r_task.len());
             for (i, &r) in r_task.iter().enumerate() {
+                // Without a scorer w_il is 0, so the imitation part is 0 whatever the logit.
                 let logit = logits.get(i).copied().map_or(0.0, f64::from);
-                let parts = if scorer.is_some() {
+                if scorer.is_some() {
                     d_sum += 1.0 / (1.0 + (-logit).exp());
-                    compose(f64::from(r), logit, cfg.w_task, w_il, cfg.psi, cfg.clip)
-                } else {
-                    compose(f64::from(r), 0.0, cfg.w_task, 0.0, cfg.psi, cfg.clip)
-                };
+                }
+                let parts = compose(f64::from(r), logit, cfg.w_task, w_il, cfg.psi, cfg.clip);
                 task_sum += parts.task;
                 il_sum += parts.il;
                 rewards.push(parts.total() as f32);
