@@ -79,7 +79,11 @@ impl std::str::FromStr for Algo {
 pub struct ImitationConfig {
     /// Weight of the task reward (forced to 0 by `algo = "gail"`).
     pub w_task: f64,
-    /// Weight of the imitation reward ψ(D) (forced to 0 by `ppo` and `bc+ppo`).
+    /// Weight of the imitation reward ψ(D) (forced to 0 by `ppo` and `bc+ppo`). The default,
+    /// 0.1, makes one step of task achievement worth the largest imitation penalty (ψ clipped
+    /// at −10): before the first success the reward is all imitation (and PPO's reward
+    /// scaling removes its scale), after it the task decides. With the paper's 1 : 1, log D (−2 to −6 per step once D wins)
+    /// drowned the 0/1 task reward on Striker (see the README's results).
     pub w_il: f64,
     /// ψ: `log-d` (the paper's), `neg-log-1m-d` or `logit`.
     pub psi: Psi,
@@ -91,7 +95,7 @@ pub struct ImitationConfig {
 
 impl Default for ImitationConfig {
     fn default() -> Self {
-        ImitationConfig { w_task: 1.0, w_il: 1.0, psi: Psi::LogD, clip: [-10.0, 10.0], schedule: IlSchedule::Constant }
+        ImitationConfig { w_task: 1.0, w_il: 0.1, psi: Psi::LogD, clip: [-10.0, 10.0], schedule: IlSchedule::Constant }
     }
 }
 
@@ -211,6 +215,17 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
+    /// The compiled model of `task` (`model`'s MJCF file, else the embedded one): load it once
+    /// per process and hand it to every role that needs it.
+    pub fn task_model(&self) -> anyhow::Result<std::sync::Arc<trgail_actor::TaskModel>> {
+        let task: trgail_actor::Task = self.task.parse()?;
+        let what = match &self.model {
+            Some(p) => format!("cannot use {} as the {task} model", p.display()),
+            None => format!("cannot load the embedded {task} model"),
+        };
+        trgail_actor::TaskModel::load(task, self.model.as_deref()).context(what)
+    }
+
     /// Reads a TOML file; unknown keys are errors.
     pub fn from_file(path: &Path) -> anyhow::Result<TrainConfig> {
         let text = std::fs::read_to_string(path).with_context(|| format!("cannot read config {}", path.display()))?;

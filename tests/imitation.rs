@@ -40,7 +40,7 @@ fn learner_discriminator_and_expert_stream_exchange_over_zenoh_with_a_late_discr
     let run = "imitation";
     let cfg = trgail_config(4096, 3);
     let stop = Arc::new(AtomicBool::new(false));
-    let learner = LearnerRole::start(&cfg, &ZenohArgs::loopback(run, Some(port), None), &dir, None, false, Duration::from_secs(30))
+    let learner = LearnerRole::start(&cfg, cfg.task_model().unwrap(), &ZenohArgs::loopback(run, Some(port), None), &dir, None, false, Duration::from_secs(30))
         .unwrap();
     let learner = {
         let s = stop.clone();
@@ -55,7 +55,7 @@ fn learner_discriminator_and_expert_stream_exchange_over_zenoh_with_a_late_discr
     };
     std::thread::sleep(Duration::from_millis(800));
     // The late joiner.
-    let disc = DiscRole::start(&cfg, &ZenohArgs::loopback(run, None, Some(port)), &dir, None, Duration::from_secs(30), None, stop.clone())
+    let disc = DiscRole::start(&cfg, &*cfg.task_model().unwrap(), &ZenohArgs::loopback(run, None, Some(port)), &dir, None, Duration::from_secs(30), None, stop.clone())
         .unwrap();
     let disc = std::thread::spawn(move || disc.run());
     let tm = TaskModel::load(Task::Pusher, None).unwrap();

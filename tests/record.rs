@@ -37,7 +37,7 @@ fn records_a_live_learner_and_actor_run() {
     let port = free_port().unwrap();
     let run = "reclive";
     let cfg = small_config(1024);
-    let role = LearnerRole::start(&cfg, &ZenohArgs::loopback(run, Some(port), None), &dir, None, false, Duration::from_secs(30))
+    let role = LearnerRole::start(&cfg, cfg.task_model().unwrap(), &ZenohArgs::loopback(run, Some(port), None), &dir, None, false, Duration::from_secs(30))
         .unwrap();
     // The recorder joins first, so it sees every snapshot.
     let out = dir.join("run.mcap");

@@ -119,7 +119,7 @@ fn bad_fragments_are_rejected_and_counted_while_training_goes_on() {
     let run = "badfrags";
     let mut cfg = small_config(1536);
     cfg.max_policy_lag = 1;
-    let role = LearnerRole::start(&cfg, &ZenohArgs::loopback(run, Some(port), None), &dir, None, false, Duration::from_secs(30))
+    let role = LearnerRole::start(&cfg, cfg.task_model().unwrap(), &ZenohArgs::loopback(run, Some(port), None), &dir, None, false, Duration::from_secs(30))
         .unwrap();
     let stop = Arc::new(AtomicBool::new(false));
     let learner = {

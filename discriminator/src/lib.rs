@@ -1,4 +1,4 @@
-//! The GAIL discriminator of trgail: `D(s, a) = σ(f(norm(s), clip(a)))`, trained to tell expert
+//! The GAIL discriminator of trgail: `D(s, a) = σ(f(norm(s), scale(a)))`, trained to tell expert
 //! transitions (label 1) from recent agent transitions (label 0).
 //!
 //! # Data flow

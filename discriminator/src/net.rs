@@ -1,10 +1,10 @@
-//! [`DiscriminatorNet`]: an MLP on `[normalized obs ‖ clipped action]` giving one logit per row.
+//! [`DiscriminatorNet`]: an MLP on `[normalized obs ‖ action scaled onto [−1, 1]]` giving one logit per row.
 
 use candle_core::{DType, Device, Tensor};
 use candle_nn::{VarBuilder, VarMap};
 use rand::Rng;
 use trgail_proto::nets::{
-    clip_action, disc_tensors, init_mlp, linear, tanh, DISC_HEAD, DISC_PREFIX,
+    disc_action, disc_tensors, init_mlp, linear, tanh, DISC_HEAD, DISC_PREFIX,
 };
 
 use crate::error::DiscError;
@@ -29,7 +29,7 @@ pub struct DiscriminatorNet {
 
 impl DiscriminatorNet {
     /// The net's variables under `vb.pp("disc")`. Actions are clipped to
-    /// `[act_low[j], act_high[j]]` (both of length `act_dim`) before use.
+    /// `[act_low[j], act_high[j]]` (both of length `act_dim`) and mapped onto [−1, 1] before use.
     pub fn new(
         vb: &VarBuilder,
         obs_dim: usize,
@@ -111,7 +111,7 @@ impl DiscriminatorNet {
     }
 
     /// The input tensor `[n, obs+act]`: rows of `obs_norm` (already normalized) followed by the
-    /// rows of `act` through [`clip_action`] (NaN → 0, clipped to the range). The caller checked that both hold `n` whole rows.
+    /// rows of `act` through [`disc_action`] (clipped to the control range and mapped onto [−1, 1]). The caller checked that both hold `n` whole rows.
     pub fn input(&self, obs_norm: &[f32], act: &[f32], n: usize) -> Result<Tensor, DiscError> {
         let width = self.obs_dim + self.act_dim;
         let mut x = Vec::with_capacity(n * width);
@@ -124,7 +124,7 @@ impl DiscriminatorNet {
             x.extend(
                 a.iter()
                     .zip(self.act_low.iter().zip(&self.act_high))
-                    .map(|(&v, (&lo, &hi))| clip_action(v, lo, hi)),
+                    .map(|(&v, (&lo, &hi))| disc_action(v, lo, hi)),
             );
         }
         Ok(Tensor::from_vec(x, (n, width), &Device::Cpu)?)

@@ -11,7 +11,7 @@ use crate::validate::{check_dim, check_finite, check_len};
 use crate::{MAX_ACT_DIM, MAX_OBS_DIM};
 
 /// One version of D(s, a): weights, the observation normalizer its inputs go
-/// through, and the action range actions are clipped to before use.
+/// through, and the control range that actions are clipped to and scaled by (onto [−1, 1]) before use.
 ///
 /// Key: `trgail/<run>/disc` ([`Keys::disc`](crate::Keys::disc)); kind
 /// [`kind::DISCRIMINATOR_SNAPSHOT`]; protocol version 1.
@@ -31,9 +31,9 @@ pub struct DiscriminatorSnapshot {
     pub weights: Vec<u8>,
     /// The observation normalizer D's inputs go through.
     pub obs_norm: ObsNormState,
-    /// act_low: \[act_dim\] f32, lower action clip.
+    /// act_low: \[act_dim\] f32, lower control limit (maps to −1).
     pub act_low: Vec<f32>,
-    /// act_high: \[act_dim\] f32, upper action clip (≥ act_low).
+    /// act_high: \[act_dim\] f32, upper control limit (maps to 1; ≥ act_low).
     pub act_high: Vec<f32>,
 }
 

@@ -39,7 +39,7 @@ pub struct TrainOverrides {
     /// Weight of the task reward [default: 1].
     #[arg(long)]
     pub w_task: Option<f64>,
-    /// Weight of the imitation reward ψ(D) [default: 1].
+    /// Weight of the imitation reward ψ(D) [default: 0.1; the paper's is 1].
     #[arg(long)]
     pub w_il: Option<f64>,
     /// How w_il changes: constant, linear:END (to END at the end of the run) or adaptive

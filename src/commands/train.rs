@@ -49,16 +49,16 @@ pub fn train_embedded(
     let run = format!("train-{}", std::process::id());
     let port = free_port()?;
     let learner_z = ZenohArgs::loopback(&run, Some(port), None);
-    let role = LearnerRole::start(cfg, &learner_z, run_dir, resume, progress, Duration::from_secs(60))?;
+    let tm = cfg.task_model()?;
+    let role = LearnerRole::start(cfg, tm.clone(), &learner_z, run_dir, resume, progress, Duration::from_secs(60))?;
     let actors_stop = Arc::new(AtomicBool::new(false));
     let recorder = if cfg.record {
         Some(start_recorder(&run, port, &run_dir.join("log.mcap"))?)
     } else {
         None
     };
-    let tm = TaskModel::load(cfg.task.parse()?, cfg.model.as_deref())?;
     let imitation = if cfg.algo.uses_discriminator() {
-        Some(start_imitation(cfg, &run, port, run_dir, resume, actors_stop.clone())?)
+        Some(start_imitation(cfg, &tm, &run, port, run_dir, resume, actors_stop.clone())?)
     } else {
         None
     };
@@ -124,16 +124,16 @@ type RoleThread<T> = std::thread::JoinHandle<T>;
 /// session; both stop when `stop` is set.
 fn start_imitation(
     cfg: &TrainConfig,
+    tm: &TaskModel,
     run: &str,
     port: u16,
     run_dir: &std::path::Path,
     resume: Option<&std::path::Path>,
     stop: Arc<AtomicBool>,
 ) -> anyhow::Result<(RoleThread<()>, RoleThread<anyhow::Result<trgail_discriminator::DiscSummary>>)> {
-    let task = cfg.task.parse()?;
     let expert = ExpertStream::start(
         &ZenohArgs::loopback(run, None, Some(port)),
-        task,
+        tm.task,
         cfg.demos.as_deref(),
         cfg.trajectories,
         None,
@@ -150,6 +150,7 @@ fn start_imitation(
     }
     let disc = DiscRole::start(
         cfg,
+        tm,
         &ZenohArgs::loopback(run, None, Some(port)),
         run_dir,
         disc_resume.as_deref(),
@@ -191,6 +192,7 @@ pub fn learner(args: &LearnerArgs) -> anyhow::Result<()> {
     let run_dir = args.run_dir.clone().unwrap_or_else(|| default_run_dir(&cfg));
     let role = LearnerRole::start(
         &cfg,
+        cfg.task_model()?,
         &args.zenoh,
         &run_dir,
         args.resume.as_deref(),
@@ -244,6 +246,7 @@ pub fn discriminator(args: &DiscriminatorArgs) -> anyhow::Result<()> {
     let stop = Arc::new(AtomicBool::new(false));
     let role = DiscRole::start(
         &cfg,
+        &*cfg.task_model()?,
         &args.zenoh,
         &run_dir,
         args.resume.as_deref(),

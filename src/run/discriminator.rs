@@ -38,12 +38,14 @@ pub struct DiscRole {
 }
 
 impl DiscRole {
-    /// Opens the discriminator's session; a fresh discriminator or one resumed from `resume`
+    /// Opens the discriminator's session; a fresh discriminator (for the control range of `tm`,
+    /// the model of `cfg.task`) or one resumed from `resume`
     /// (a checkpoint directory such as `D/disc/latest`). Checkpoints go to `run_dir/disc/`.
     /// The role stops when `stop` is set and, with `learner_timeout`, once the learner has been
     /// gone that long (the watch sets `stop`).
     pub fn start(
         cfg: &TrainConfig,
+        tm: &TaskModel,
         zenoh: &ZenohArgs,
         run_dir: &Path,
         resume: Option<&Path>,
@@ -52,15 +54,15 @@ impl DiscRole {
         stop: Arc<AtomicBool>,
     ) -> anyhow::Result<DiscRole> {
         cfg.validate()?;
-        let task: trgail_actor::Task = cfg.task.parse()?;
-        let tm = TaskModel::load(task, cfg.model.as_deref()).with_context(|| format!("cannot load the {task} model"))?;
+        super::check_model(cfg, tm)?;
+        let task = tm.task;
         let disc = match resume {
             Some(dir) => {
                 let d = Discriminator::load_checkpoint(dir).with_context(|| format!("cannot resume the discriminator from {}", dir.display()))?;
                 tracing::info!(version = d.version(), "discriminator resumed from {}", dir.display());
                 d
             }
-            None => Discriminator::new(disc_config(cfg, &tm))?,
+            None => Discriminator::new(disc_config(cfg, tm))?,
         };
         let dir = run_dir.join("disc");
         std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;

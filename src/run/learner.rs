@@ -14,7 +14,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
-use trgail_actor::{Task, TaskModel, ACT_DIM, OBS_DIM};
+use trgail_actor::{TaskModel, ACT_DIM, OBS_DIM};
 use trgail_learner::{BcPlan, LearnerService, Ppo, RewardConfig, ServiceConfig};
 use trgail_proto::nets::NetSpec;
 use trgail_proto::{decode, PolicySnapshot};
@@ -95,9 +95,11 @@ impl ActorWatch {
 }
 
 impl LearnerRole {
-    /// Opens the learner's session and prepares the run directory.
+    /// Opens the learner's session and prepares the run directory. `tm` is the model of
+    /// `cfg.task` ([`TrainConfig::task_model`]), which the final evaluation steps.
     pub fn start(
         cfg: &TrainConfig,
+        tm: Arc<TaskModel>,
         zenoh: &ZenohArgs,
         run_dir: &Path,
         resume: Option<&Path>,
@@ -105,14 +107,12 @@ impl LearnerRole {
         idle_timeout: Duration,
     ) -> anyhow::Result<LearnerRole> {
         cfg.validate()?;
+        super::check_model(cfg, &tm)?;
         // One seed for the run: the network init and minibatch shuffles follow it too.
         let cfg = &TrainConfig {
             ppo: trgail_learner::PpoConfig { seed: cfg.seed, ..cfg.ppo.clone() },
             ..cfg.clone()
         };
-        let task: Task = cfg.task.parse()?;
-        let tm = TaskModel::load(task, cfg.model.as_deref())
-            .with_context(|| format!("cannot load the {task} model"))?;
         std::fs::create_dir_all(run_dir.join("checkpoints"))
             .with_context(|| format!("cannot create run directory {}", run_dir.display()))?;
         std::fs::write(run_dir.join("config.toml"), cfg.to_toml()?)

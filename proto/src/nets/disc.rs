@@ -4,13 +4,13 @@
 //!
 //! ```text
 //! obs [n, obs] ─ normalize ─┐
-//! act [n, act] ─ clip_action ┴► x [n, obs+act] ─ (x·Wᵀ + b, tanh) × hidden ─ x·wᵀ + b ─► logit [n]
+//! act [n, act] ─ disc_action ┴► x [n, obs+act] ─ (x·Wᵀ + b, tanh) × hidden ─ x·wᵀ + b ─► logit [n]
 //! ```
 //!
 //! The discriminator crate trains the same network with candle (`linear` then [`tanh`] per
 //! hidden layer, a linear head); this module computes the same function with the same
 //! activation ([`tanh_f32`], which the candle op applies elementwise), the same normalizer code
-//! and the same action clip ([`clip_action`]), so only the order of the dot products' sums
+//! and the same action scaling ([`disc_action`]), so only the order of the dot products' sums
 //! differs (a few ulps).
 //!
 //! [`tanh`]: super::tanh()
@@ -46,17 +46,20 @@ pub fn disc_tensors(in_dim: usize, hidden: &[usize]) -> Vec<(String, Vec<usize>)
     out
 }
 
-/// An action component as the discriminator sees it: NaN becomes 0, anything else is clipped
-/// to `[lo, hi]` (for `lo <= hi` this is `v.clamp(lo, hi)`, but it never panics).
+/// An action component as the discriminator sees it: clipped to the control range `[lo, hi]`
+/// and mapped linearly onto `[-1, 1]` (`lo` → −1, `hi` → 1), so that every action input is on
+/// the scale of the normalized observations whatever the task's torque limits (Pusher ±2,
+/// Thrower ±15). NaN becomes the range's centre (0); a range with `hi <= lo` gives 0. Never
+/// panics.
 #[inline(always)]
-pub fn clip_action(v: f32, lo: f32, hi: f32) -> f32 {
-    if v.is_nan() {
-        0.0
-    } else {
-        v.max(lo).min(hi)
+pub fn disc_action(v: f32, lo: f32, hi: f32) -> f32 {
+    let half = 0.5 * (hi - lo);
+    if v.is_nan() || !(half > 0.0) {
+        return 0.0;
     }
+    let mid = 0.5 * (hi + lo);
+    ((v.max(lo).min(hi) - mid) / half).clamp(-1.0, 1.0)
 }
-
 
 /// A discriminator snapshot ready to score (obs, action) pairs.
 #[derive(Debug, Clone)]
@@ -191,7 +194,7 @@ impl DiscScorer {
             self.norm.normalize(o, &mut x[..od]);
             let clipped = self.act_low.iter().zip(&self.act_high);
             for ((xj, &v), (&lo, &hi)) in x[od..od + ad].iter_mut().zip(a).zip(clipped) {
-                *xj = clip_action(v, lo, hi);
+                *xj = disc_action(v, lo, hi);
             }
             let mut input = od + ad;
             for layer in hidden {
@@ -269,12 +272,17 @@ mod tests {
                 ("disc.logit.bias".to_string(), vec![1]),
             ]
         );
-        assert_eq!(clip_action(f32::NAN, -1.0, 1.0), 0.0);
-        assert_eq!(clip_action(5.0, -1.0, 1.0), 1.0);
-        assert_eq!(clip_action(f32::NEG_INFINITY, -2.0, 1.0), -2.0);
-        assert_eq!(clip_action(0.25, -1.0, 1.0), 0.25);
-        // Never a panic, even for an inverted range.
-        assert!(clip_action(0.0, 1.0, -1.0).is_finite());
+        assert_eq!(disc_action(f32::NAN, -1.0, 1.0), 0.0);
+        assert_eq!(disc_action(5.0, -1.0, 1.0), 1.0);
+        assert_eq!(disc_action(0.25, -1.0, 1.0), 0.25);
+        // Thrower's ±15 and an asymmetric range map onto [−1, 1].
+        assert_eq!(disc_action(7.5, -15.0, 15.0), 0.5);
+        assert_eq!(disc_action(f32::NEG_INFINITY, -15.0, 15.0), -1.0);
+        assert_eq!(disc_action(1.0, -2.0, 1.0), 1.0);
+        assert_eq!(disc_action(-0.5, -2.0, 1.0), 0.0);
+        // Never a panic, even for an inverted or empty range.
+        assert_eq!(disc_action(0.3, 1.0, -1.0), 0.0);
+        assert_eq!(disc_action(0.3, 1.0, 1.0), 0.0);
     }
 
     #[test]

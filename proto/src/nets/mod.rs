@@ -41,7 +41,7 @@ mod tanh;
 mod weights;
 
 pub use adam::{Adam, BETA1, BETA2};
-pub use disc::{clip_action, disc_tensors, DiscScorer, DISC_HEAD, DISC_PREFIX};
+pub use disc::{disc_action, disc_tensors, DiscScorer, DISC_HEAD, DISC_PREFIX};
 pub use error::NetError;
 pub use inference::InferencePolicy;
 pub use init::{init_mlp, orthogonal, HIDDEN_GAIN, POLICY_HEAD_GAIN, VALUE_HEAD_GAIN};

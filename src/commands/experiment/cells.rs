@@ -272,18 +272,62 @@ pub fn cell_status(text: Option<&str>, spec: &RunSpec, cfg: &TrainConfig) -> Cel
     }
 }
 
-/// The top-level config keys whose values differ (numbers compared to a relative 1e-9).
+/// The settings whose values differ between two runs of the same algorithm (numbers compared
+/// to a relative 1e-9), as dotted keys (`steps`, `imitation.w_il`). Only the settings the
+/// algorithm reads count: see [`effective_settings`].
 pub(super) fn config_differences(a: &TrainConfig, b: &TrainConfig) -> Vec<String> {
-    let (Ok(Value::Object(a)), Ok(Value::Object(b))) = (serde_json::to_value(a), serde_json::to_value(b)) else {
+    let (Ok(Value::Object(a)), Ok(Value::Object(b))) = (effective_settings(a), effective_settings(b)) else {
         return vec!["(config not serializable)".into()];
     };
+    let mut out = Vec::new();
+    for (key, x, y) in paired(&a, &b) {
+        match (x, y) {
+            (Value::Object(x), Value::Object(y)) => out.extend(
+                paired(x, y).filter(|(_, x, y)| !json_close(x, y)).map(|(k, _, _)| format!("{key}.{k}")),
+            ),
+            (x, y) if !json_close(x, y) => out.push(key.to_string()),
+            _ => {}
+        }
+    }
+    out
+}
+
+/// The union of two objects' keys, sorted, with each side's value (`null` where absent).
+fn paired<'a>(
+    a: &'a serde_json::Map<String, Value>,
+    b: &'a serde_json::Map<String, Value>,
+) -> impl Iterator<Item = (&'a str, &'a Value, &'a Value)> {
     let mut keys: Vec<&String> = a.keys().chain(b.keys()).collect();
     keys.sort();
     keys.dedup();
     keys.into_iter()
-        .filter(|k| !json_close(a.get(*k).unwrap_or(&Value::Null), b.get(*k).unwrap_or(&Value::Null)))
-        .cloned()
-        .collect()
+        .map(|k| (k.as_str(), a.get(k).unwrap_or(&Value::Null), b.get(k).unwrap_or(&Value::Null)))
+}
+
+/// `cfg` as JSON without the settings its algorithm never reads, so that changing, say, the
+/// discriminator's defaults does not invalidate finished PPO or BC runs: the `[disc]` section
+/// matters only to trgail and gail, `[bc]` only to bc and bc+ppo, and of `[imitation]`
+/// trgail reads everything, gail all but `w_task`, ppo and bc+ppo only `w_task`, bc nothing.
+pub(super) fn effective_settings(cfg: &TrainConfig) -> serde_json::Result<Value> {
+    let mut v = serde_json::to_value(cfg)?;
+    let Some(obj) = v.as_object_mut() else { return Ok(v) };
+    if !cfg.algo.uses_discriminator() {
+        obj.remove("disc");
+    }
+    if !cfg.algo.uses_bc() {
+        obj.remove("bc");
+    }
+    match (cfg.algo, obj.get_mut("imitation")) {
+        (Algo::Trgail, _) | (_, None) => {}
+        (Algo::Gail, Some(Value::Object(im))) => {
+            im.remove("w_task");
+        }
+        (Algo::Ppo | Algo::BcPpo, Some(Value::Object(im))) => im.retain(|k, _| k == "w_task"),
+        (Algo::Bc, _) | (_, Some(_)) => {
+            obj.remove("imitation");
+        }
+    }
+    Ok(v)
 }
 
 /// JSON equality with numbers equal to a relative 1e-9.

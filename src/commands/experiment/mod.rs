@@ -484,6 +484,34 @@ mod tests {
             CellStatus::Stale(why) => assert!(why.contains("steps"), "{why}"),
             s => panic!("{s:?}"),
         }
+        // Only settings the algorithm reads count: new discriminator defaults leave a PPO run
+        // cached but not a GAIL run, and the reason names the setting; gail never reads
+        // w_task, and ppo reads only that of [imitation].
+        let cell = |algo: Algo, k: usize| {
+            let spec = RunSpec { algo, trajectories: k, ..spec };
+            (spec, spec.config(&cfg), serde_json::to_string(&record("pusher", algo, k, 0, 1.0, None)).unwrap())
+        };
+        let with = |c: &TrainConfig, disc_lr: f64, w_task: f64, w_il: f64| TrainConfig {
+            disc: crate::config::DiscSettings { lr: disc_lr, ..c.disc.clone() },
+            imitation: crate::config::ImitationConfig { w_task, w_il, ..c.imitation.clone() },
+            ..c.clone()
+        };
+        let (lr, wt, wi) = (cfg.disc.lr, cfg.imitation.w_task, cfg.imitation.w_il);
+        let (ppo, ppo_cfg, ppo_text) = cell(Algo::Ppo, 0);
+        let (gail, gail_cfg, gail_text) = cell(Algo::Gail, 1);
+        let status = |text: &str, spec: &RunSpec, cfg: TrainConfig| cell_status(Some(text), spec, &cfg);
+        assert!(matches!(status(&ppo_text, &ppo, with(&ppo_cfg, 1e-3, wt, 0.5)), CellStatus::Cached(_)));
+        assert!(matches!(status(&gail_text, &gail, with(&gail_cfg, lr, 7.0, wi)), CellStatus::Cached(_)));
+        for (s, want) in [
+            (status(&gail_text, &gail, with(&gail_cfg, 1e-3, wt, wi)), "disc.lr"),
+            (status(&ppo_text, &ppo, with(&ppo_cfg, lr, 7.0, wi)), "imitation.w_task"),
+            (status(&text, &spec, with(&cfg, lr, wt, 0.5)), "imitation.w_il"),
+        ] {
+            match s {
+                CellStatus::Stale(why) => assert!(why.contains(want), "{why}"),
+                s => panic!("{s:?}"),
+            }
+        }
         // A config written by a version with fewer fields still matches (defaults fill in).
         let mut v: Value = serde_json::from_str(&text).unwrap();
         v["config"].as_object_mut().unwrap().remove("disc");
