@@ -23,10 +23,11 @@ use std::io::{IsTerminal, Write as _};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::{Instant, SystemTime, UNIX_EPOCH};
+use std::time::Instant;
 use trgail_actor::Task;
 
 mod cells;
+mod host;
 mod paper;
 mod table;
 
@@ -138,112 +139,19 @@ fn check_cell(path: &Path, spec: &RunSpec, cfg: &TrainConfig) -> CellStatus {
 
 /// `trgail experiment paper`.
 pub fn paper(args: &PaperArgs) -> anyhow::Result<()> {
-    let mut base = match &args.config {
-        Some(p) => TrainConfig::from_file(p)?,
-        None => TrainConfig::default(),
-    };
-    if let Some(s) = args.steps {
-        base.steps = s;
-    }
-    if let Some(e) = args.eval_episodes {
-        base.eval_episodes = e;
-    }
-    base.record = args.record;
-    let tasks = unique(&args.tasks);
-    let algos = unique(&args.algos);
-    let trajectories = unique(&args.trajectories);
-    let seeds = match &args.seed_list {
-        Some(list) => unique(list),
-        None => (0..args.seeds).collect(),
-    };
-    if tasks.is_empty() || algos.is_empty() || trajectories.is_empty() || seeds.is_empty() {
-        bail!("--tasks, --algos, --trajectories and the seeds must each name at least one value");
-    }
-    if let Some(&k) = trajectories.iter().find(|&&k| k == 0) {
-        bail!("trajectories must be at least 1 (got {k})");
-    }
-    let specs = grid(&tasks, &trajectories, &algos, &seeds);
-    let runs: Vec<(RunSpec, TrainConfig)> = specs.iter().map(|s| (*s, s.config(&base))).collect();
-    for (spec, cfg) in &runs {
-        cfg.validate().with_context(|| format!("invalid settings for {}", spec.label()))?;
-    }
-
-    // The demonstrations each (task, K) needs: fail before training if they are missing.
-    let mut demo_scores = BTreeMap::new();
-    let needs_demos = algos.iter().any(|a| a.uses_demos());
-    for &task in &tasks {
-        for &k in &trajectories {
-            match demo_score(&base, task, k) {
-                Ok(s) => {
-                    demo_scores.insert((task.name().to_string(), k), s);
-                }
-                Err(e) if needs_demos && !args.dry_run => {
-                    return Err(e.context(format!("demonstrations for {} with {k} trajectories", task.name())));
-                }
-                Err(e) => tracing::warn!("no demonstration score for {} with {k} trajectories: {e:#}", task.name()),
-            }
-        }
-    }
-
+    let base = base_config(args)?;
+    let (plan, runs) = plan_grid(args, &base)?;
     prepare_out(&args.out)?;
-    let plan = Plan {
-        tasks,
-        algos,
-        trajectories,
-        header: TableHeader {
-            steps: base.steps,
-            seeds,
-            eval_episodes: base.eval_episodes,
-            generated: utc_now(),
-            machine: machine(),
-        },
-        demo_scores,
-        demos: base.demos.clone(),
-    };
-    let cell_path = |spec: &RunSpec| args.out.join("cells").join(format!("{}.json", spec.name()));
-    let statuses: Vec<CellStatus> = runs.iter().map(|(s, c)| check_cell(&cell_path(s), s, c)).collect();
-    let total = runs.len();
-
+    let statuses: Vec<CellStatus> = runs.iter().map(|(s, c)| check_cell(&cell_path(&args.out, s), s, c)).collect();
     if args.dry_run {
-        for (i, ((spec, _), status)) in runs.iter().zip(&statuses).enumerate() {
-            let what = match status {
-                CellStatus::Missing => "to run".to_string(),
-                CellStatus::Cached(r) => format!("cached (score {:.1})", r.score),
-                CellStatus::Corrupt(why) => format!("to run again: its cell file {why}"),
-                CellStatus::Stale(why) => format!("finished, but {why}; a real run refuses to start"),
-            };
-            println!("[{}/{total}] {}: {what}", i + 1, spec.label());
-        }
-        let todo = statuses.iter().filter(|s| !matches!(s, CellStatus::Cached(_))).count();
-        let (_, n) = plan.write_table(&args.out)?;
-        eprintln!(
-            "dry run: {todo} of {total} runs to do; wrote {} and paper-table.json from {n} cells",
-            args.out.join("paper-table.md").display()
-        );
-        return Ok(());
+        return dry_run(&args.out, &plan, &runs, &statuses);
     }
-
-    let stale: Vec<String> = runs
-        .iter()
-        .zip(&statuses)
-        .filter_map(|((spec, _), s)| match s {
-            CellStatus::Stale(why) => Some(format!("{} ({why})", spec.name())),
-            _ => None,
-        })
-        .collect();
-    if !stale.is_empty() {
-        bail!(
-            "{} holds {} finished runs made with other settings, e.g. {}; use another --out, \
-             or delete those cell files to run them again",
-            args.out.join("cells").display(),
-            stale.len(),
-            stale[0]
-        );
-    }
+    refuse_stale(&args.out, &runs, &statuses)?;
 
     let stop = Arc::new(AtomicBool::new(false));
     crate::commands::record::stop_on_signals(stop.clone())?;
     let progress = std::io::stderr().is_terminal();
+    let total = runs.len();
     let mut failed = Vec::new();
     for (i, ((spec, cfg), status)) in runs.iter().zip(statuses).enumerate() {
         let line = format!("[{}/{total}] {} ...", i + 1, spec.label());
@@ -262,18 +170,8 @@ pub fn paper(args: &PaperArgs) -> anyhow::Result<()> {
             eprint!("{line}");
             let _ = std::io::stderr().flush();
         }
-        let run_dir = args.out.join("runs").join(spec.name());
         let t0 = Instant::now();
-        let result =
-            crate::commands::train::train_embedded(cfg, &run_dir, None, progress, stop.clone()).and_then(|summary| {
-                if stop.load(Ordering::SeqCst) {
-                    bail!("interrupted");
-                }
-                let csv = std::fs::read_to_string(run_dir.join("metrics.csv")).map_err(anyhow::Error::from);
-                let record = CellRecord::from_run(spec, cfg, &run_dir, &summary, csv)?;
-                write_atomic(&cell_path(spec), &serde_json::to_string_pretty(&record)?)?;
-                Ok(record)
-            });
+        let result = run_cell(&args.out, spec, cfg, progress, &stop);
         let secs = t0.elapsed().as_secs_f64();
         let prefix = if progress { line.as_str() } else { "" };
         match result {
@@ -304,37 +202,129 @@ pub fn paper(args: &PaperArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The current UTC time as `YYYY-MM-DD HH:MM UTC`.
-fn utc_now() -> String {
-    let secs = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_secs());
-    let (y, m, d) = civil_from_days((secs / 86_400) as i64);
-    let rem = secs % 86_400;
-    format!("{y:04}-{m:02}-{d:02} {:02}:{:02} UTC", rem / 3600, rem % 3600 / 60)
+/// The settings every run starts from: `--config` (or the defaults) with `--steps`,
+/// `--eval-episodes` and `--record` applied.
+fn base_config(args: &PaperArgs) -> anyhow::Result<TrainConfig> {
+    let mut base = match &args.config {
+        Some(p) => TrainConfig::from_file(p)?,
+        None => TrainConfig::default(),
+    };
+    if let Some(s) = args.steps {
+        base.steps = s;
+    }
+    if let Some(e) = args.eval_episodes {
+        base.eval_episodes = e;
+    }
+    base.record = args.record;
+    Ok(base)
 }
 
-/// The proleptic Gregorian date of a day count since 1970-01-01 (H. Hinnant's algorithm).
-fn civil_from_days(days: i64) -> (i64, u32, u32) {
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let d = (doy - (153 * mp + 2) / 5 + 1) as u32;
-    let m = if mp < 10 { mp + 3 } else { mp - 9 } as u32;
-    (yoe + era * 400 + i64::from(m <= 2), m, d)
+/// The grid's runs with their validated settings, and the table's plan (which checks that
+/// the demonstrations every (task, K) needs are there, before anything trains).
+fn plan_grid(args: &PaperArgs, base: &TrainConfig) -> anyhow::Result<(Plan, Vec<(RunSpec, TrainConfig)>)> {
+    let tasks = unique(&args.tasks);
+    let algos = unique(&args.algos);
+    let trajectories = unique(&args.trajectories);
+    let seeds = match &args.seed_list {
+        Some(list) => unique(list),
+        None => (0..args.seeds).collect(),
+    };
+    if tasks.is_empty() || algos.is_empty() || trajectories.is_empty() || seeds.is_empty() {
+        bail!("--tasks, --algos, --trajectories and the seeds must each name at least one value");
+    }
+    if let Some(&k) = trajectories.iter().find(|&&k| k == 0) {
+        bail!("trajectories must be at least 1 (got {k})");
+    }
+    let specs = grid(&tasks, &trajectories, &algos, &seeds);
+    let runs: Vec<(RunSpec, TrainConfig)> = specs.iter().map(|s| (*s, s.config(base))).collect();
+    for (spec, cfg) in &runs {
+        cfg.validate().with_context(|| format!("invalid settings for {}", spec.label()))?;
+    }
+    let mut demo_scores = BTreeMap::new();
+    let needs_demos = algos.iter().any(|a| a.uses_demos());
+    for &task in &tasks {
+        for &k in &trajectories {
+            match demo_score(base, task, k) {
+                Ok(s) => {
+                    demo_scores.insert((task.name().to_string(), k), s);
+                }
+                Err(e) if needs_demos && !args.dry_run => {
+                    return Err(e.context(format!("demonstrations for {} with {k} trajectories", task.name())));
+                }
+                Err(e) => tracing::warn!("no demonstration score for {} with {k} trajectories: {e:#}", task.name()),
+            }
+        }
+    }
+    let header = TableHeader {
+        steps: base.steps,
+        seeds,
+        eval_episodes: base.eval_episodes,
+        generated: host::utc_now(),
+        machine: host::machine(),
+    };
+    let plan = Plan { tasks, algos, trajectories, header, demo_scores, demos: base.demos.clone() };
+    Ok((plan, runs))
 }
 
-/// Architecture (as `uname -m`), CPU count and, where /proc/cpuinfo tells it, the CPU model.
-fn machine() -> String {
-    let cpus = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let model = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|t| {
-        t.lines().find_map(|l| {
-            l.strip_prefix("model name").and_then(|r| r.split_once(':')).map(|(_, v)| v.trim().to_string())
+/// `out/cells/<name>.json`.
+fn cell_path(out: &Path, spec: &RunSpec) -> std::path::PathBuf {
+    out.join("cells").join(format!("{}.json", spec.name()))
+}
+
+/// `--dry-run`: says what each run would do and rewrites the table from the cells there are.
+fn dry_run(out: &Path, plan: &Plan, runs: &[(RunSpec, TrainConfig)], statuses: &[CellStatus]) -> anyhow::Result<()> {
+    let total = runs.len();
+    for (i, ((spec, _), status)) in runs.iter().zip(statuses).enumerate() {
+        let what = match status {
+            CellStatus::Missing => "to run".to_string(),
+            CellStatus::Cached(r) => format!("cached (score {:.1})", r.score),
+            CellStatus::Corrupt(why) => format!("to run again: its cell file {why}"),
+            CellStatus::Stale(why) => format!("finished, but {why}; a real run refuses to start"),
+        };
+        println!("[{}/{total}] {}: {what}", i + 1, spec.label());
+    }
+    let todo = statuses.iter().filter(|s| !matches!(s, CellStatus::Cached(_))).count();
+    let (_, n) = plan.write_table(out)?;
+    eprintln!(
+        "dry run: {todo} of {total} runs to do; wrote {} and paper-table.json from {n} cells",
+        out.join("paper-table.md").display()
+    );
+    Ok(())
+}
+
+/// Fails, before anything trains, if finished runs made with other settings would be
+/// overwritten.
+fn refuse_stale(out: &Path, runs: &[(RunSpec, TrainConfig)], statuses: &[CellStatus]) -> anyhow::Result<()> {
+    let stale: Vec<String> = runs
+        .iter()
+        .zip(statuses)
+        .filter_map(|((spec, _), s)| match s {
+            CellStatus::Stale(why) => Some(format!("{} ({why})", spec.name())),
+            _ => None,
         })
-    });
-    let model = model.map_or(String::new(), |m| format!(" ({m})"));
-    format!("{}, {cpus} CPUs{model}", std::env::consts::ARCH)
+        .collect();
+    if let Some(first) = stale.first() {
+        bail!(
+            "{} holds {} finished runs made with other settings, e.g. {first}; use another --out, \
+             or delete those cell files to run them again",
+            out.join("cells").display(),
+            stale.len(),
+        );
+    }
+    Ok(())
+}
+
+/// Trains one run of the grid into `out/runs/<name>` and writes its cell file.
+fn run_cell(out: &Path, spec: &RunSpec, cfg: &TrainConfig, progress: bool, stop: &Arc<AtomicBool>) -> anyhow::Result<CellRecord> {
+    let run_dir = out.join("runs").join(spec.name());
+    let summary = crate::commands::train::train_embedded(cfg, &run_dir, None, progress, stop.clone())?;
+    if stop.load(Ordering::SeqCst) {
+        bail!("interrupted");
+    }
+    let csv = std::fs::read_to_string(run_dir.join("metrics.csv")).map_err(anyhow::Error::from);
+    let record = CellRecord::from_run(spec, cfg, &run_dir, &summary, csv)?;
+    write_atomic(&cell_path(out, spec), &serde_json::to_string_pretty(&record)?)?;
+    Ok(record)
 }
 
 #[cfg(test)]
@@ -578,16 +568,6 @@ mod tests {
         assert_eq!((m, sd), (2.0, Some(1.0)));
         assert_eq!(steps_text(1_234_567.0), "1.23M");
         assert_eq!(steps_text(999.0), "999");
-    }
-
-    #[test]
-    fn experiment_dates_are_gregorian() {
-        assert_eq!(civil_from_days(0), (1970, 1, 1));
-        assert_eq!(civil_from_days(19_723), (2024, 1, 1));
-        assert_eq!(civil_from_days(11_016), (2000, 2, 29));
-        assert_eq!(civil_from_days(-1), (1969, 12, 31));
-        assert!(utc_now().ends_with(" UTC"));
-        assert!(machine().contains("CPUs"));
     }
 
     #[test]
