@@ -14,10 +14,9 @@
 //! move; the value network and PPO's optimizer moments are untouched.
 //!
 //! Both optimizers keep a host copy of the values they update, so after a BC call PPO's Adam
-//! re-reads the policy's values (its moments and step count stay), and before one BC's Adam
+//! re-reads the policy's values (`Adam::reload_values`: its moments and step count stay), and before one BC's Adam
 //! does the same: interleaving BC calls and PPO updates never reverts either's work.
 
-use std::collections::BTreeMap;
 use std::time::Instant;
 
 use candle_core::{Device, Tensor, TensorId, Var};
@@ -25,7 +24,7 @@ use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use trgail_proto::nets::{gaussian_log_prob, F32Tensor, NetError, POLICY_PREFIX};
+use trgail_proto::nets::{gaussian_log_prob, NetError, POLICY_PREFIX};
 
 use crate::error::LearnerError;
 use crate::ppo::Ppo;
@@ -231,7 +230,7 @@ impl Bc {
             });
         }
         // PPO (or anyone) may have moved the policy since the last call.
-        resync(&mut self.adam)?;
+        self.adam.reload_values()?;
         let mut ran = 0usize;
         let mut last = (f64::NAN, f64::NAN);
         let result = (|| {
@@ -244,7 +243,7 @@ impl Bc {
         })();
         if ran > 0 {
             // PPO's Adam must continue from the cloned values, not its stale copy.
-            resync(&mut ppo.adam)?;
+            ppo.adam.reload_values()?;
             ppo.version += 1;
         }
         result?;
@@ -371,7 +370,7 @@ impl Bc {
         self.log_std
             .set(&t)
             .map_err(LearnerError::candle("writing the clamped log_std"))?;
-        resync(&mut self.adam)
+        Ok(self.adam.reload_values()?)
     }
 
     fn log_std_mean(&self) -> Result<f64, LearnerError> {
@@ -483,22 +482,6 @@ fn ids(vars: &[(String, Var)]) -> Vec<(String, TensorId)> {
         .collect()
 }
 
-/// Makes `adam` re-read its variables' current values, keeping its moments and step count
-/// (it updates from a host copy, which goes stale when someone else writes the variables).
-fn resync(adam: &mut Adam) -> Result<(), LearnerError> {
-    let mut moments = BTreeMap::new();
-    for (name, t) in adam.moments()? {
-        let shape = t.dims().to_vec();
-        let data = t
-            .flatten_all()
-            .and_then(|t| t.to_vec1::<f32>())
-            .map_err(LearnerError::candle("reading an optimizer moment"))?;
-        moments.insert(name, F32Tensor { shape, data });
-    }
-    let step = adam.step_count();
-    adam.restore(&moments, step)?;
-    Ok(())
-}
 
 #[cfg(test)]
 mod tests {

@@ -180,6 +180,16 @@ impl Adam {
                     })?;
                 dst.copy_from_slice(&src.data);
             }
+        }
+        self.step = step;
+        self.reload_values()
+    }
+
+    /// Re-reads the variables' current values into the host copy a step updates from,
+    /// keeping the moments and the step count: call it after anything else (another
+    /// optimizer, a clamp) wrote the variables.
+    pub fn reload_values(&mut self) -> Result<(), NetError> {
+        for p in &mut self.params {
             p.value = p
                 .var
                 .as_tensor()
@@ -187,7 +197,6 @@ impl Adam {
                 .and_then(|t| t.to_vec1::<f32>())
                 .map_err(NetError::candle("re-reading a parameter"))?;
         }
-        self.step = step;
         Ok(())
     }
 }
