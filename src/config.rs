@@ -82,8 +82,9 @@ pub struct ImitationConfig {
     /// Weight of the imitation reward ψ(D) (forced to 0 by `ppo` and `bc+ppo`). The default,
     /// 0.1, makes one step of task achievement worth the largest imitation penalty (ψ clipped
     /// at −10): before the first success the reward is all imitation (and PPO's reward
-    /// scaling removes its scale), after it the task decides. With the paper's 1 : 1, log D (−2 to −6 per step once D wins)
-    /// drowned the 0/1 task reward on Striker (see the README's results).
+    /// scaling removes its scale), after it the task decides. With the paper's 1 : 1, log D
+    /// (−2 to −6 per step once D wins) drowned the 0/1 task reward on Striker (see the
+    /// README's results).
     pub w_il: f64,
     /// ψ: `log-d` (the paper's), `neg-log-1m-d` or `logit`.
     pub psi: Psi,
@@ -218,12 +219,7 @@ impl TrainConfig {
     /// The compiled model of `task` (`model`'s MJCF file, else the embedded one): load it once
     /// per process and hand it to every role that needs it.
     pub fn task_model(&self) -> anyhow::Result<std::sync::Arc<trgail_actor::TaskModel>> {
-        let task: trgail_actor::Task = self.task.parse()?;
-        let what = match &self.model {
-            Some(p) => format!("cannot use {} as the {task} model", p.display()),
-            None => format!("cannot load the embedded {task} model"),
-        };
-        trgail_actor::TaskModel::load(task, self.model.as_deref()).context(what)
+        load_task_model(self.task.parse()?, self.model.as_deref())
     }
 
     /// Reads a TOML file; unknown keys are errors.
@@ -309,4 +305,17 @@ impl TrainConfig {
             Algo::Bc => (0.0, 0.0),
         }
     }
+}
+
+/// Loads `task`'s model (the embedded one, or the MJCF file `model`), with the path in the
+/// error: the one loader behind [`TrainConfig::task_model`] and the commands' `--task`/`--model`.
+pub fn load_task_model(
+    task: trgail_actor::Task,
+    model: Option<&Path>,
+) -> anyhow::Result<std::sync::Arc<trgail_actor::TaskModel>> {
+    let what = match model {
+        Some(p) => format!("cannot use {} as the {task} model", p.display()),
+        None => format!("cannot load the embedded {task} model"),
+    };
+    trgail_actor::TaskModel::load(task, model).context(what)
 }

@@ -16,7 +16,6 @@ mod export;
 pub mod train;
 
 use crate::cli::{BenchCommand, Command, EnvCommand, ExpertCommand, LogCommand, TaskArgs};
-use anyhow::Context;
 use std::sync::Arc;
 use trgail_actor::TaskModel;
 
@@ -47,11 +46,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
 
 /// Loads the task's model (embedded, or `--model`), with the path in the error.
 fn load_task(args: &TaskArgs) -> anyhow::Result<Arc<TaskModel>> {
-    let what = match &args.model {
-        Some(p) => format!("cannot use {} as the {} model", p.display(), args.task),
-        None => format!("cannot load the embedded {} model", args.task),
-    };
-    TaskModel::load(args.task, args.model.as_deref()).context(what)
+    crate::config::load_task_model(args.task, args.model.as_deref())
 }
 
 /// Prints a value as pretty JSON on stdout. A closed pipe (`| head`) ends
