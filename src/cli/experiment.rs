@@ -70,9 +70,11 @@ pub struct PaperArgs {
     /// Explicit seeds instead of --seeds, comma-separated (e.g. 3,7).
     #[arg(long, value_name = "SEED,...", value_delimiter = ',', conflicts_with = "seeds")]
     pub seed_list: Option<Vec<u64>>,
-    /// Env steps per run [default: the config's steps, 1000000].
-    #[arg(long, value_name = "N", value_parser = parse_steps)]
-    pub steps: Option<u64>,
+    /// Env steps per run, comma-separated entries: N for every task, TASK=N for one task
+    /// (a later entry wins), e.g. 1000000,thrower=3000000 [default: the config's steps,
+    /// 1000000].
+    #[arg(long, value_name = "N|TASK=N,...", value_delimiter = ',', value_parser = parse_steps)]
+    pub steps: Vec<StepsEntry>,
     /// Output directory (created if missing).
     #[arg(long, value_name = "DIR", default_value = "results")]
     pub out: PathBuf,
@@ -90,6 +92,35 @@ pub struct PaperArgs {
     /// Only list the runs (cached or to do) and rebuild the table from the finished ones.
     #[arg(long)]
     pub dry_run: bool,
+}
+
+/// One `--steps` entry: a budget for every task, or for one task.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StepsEntry {
+    /// `N`: every task.
+    All(u64),
+    /// `TASK=N`: one task.
+    Task(Task, u64),
+}
+
+impl PaperArgs {
+    /// The last plain `N` of `--steps`: the budget of every task without its own entry.
+    pub fn steps_all(&self) -> Option<u64> {
+        self.steps.iter().rev().find_map(|e| match *e {
+            StepsEntry::All(n) => Some(n),
+            StepsEntry::Task(..) => None,
+        })
+    }
+
+    /// The `--steps` budget of `task`: its last `TASK=N` entry, else [`Self::steps_all`];
+    /// `None` when neither was given (the config's steps apply).
+    pub fn steps_for(&self, task: Task) -> Option<u64> {
+        let own = self.steps.iter().rev().find_map(|e| match *e {
+            StepsEntry::Task(k, n) if k == task => Some(n),
+            _ => None,
+        });
+        own.or_else(|| self.steps_all())
+    }
 }
 
 fn parse_algo(s: &str) -> Result<Algo, String> {
@@ -113,8 +144,14 @@ fn parse_seed_count(s: &str) -> Result<u64, String> {
     parse_positive(s, "seeds")
 }
 
-fn parse_steps(s: &str) -> Result<u64, String> {
-    parse_positive(s, "steps")
+fn parse_steps(s: &str) -> Result<StepsEntry, String> {
+    match s.split_once('=') {
+        None => parse_positive(s, "steps").map(StepsEntry::All),
+        Some((task, n)) => {
+            let task = parse_task(task.trim()).map_err(|e| format!("--steps {s:?}: {e}"))?;
+            Ok(StepsEntry::Task(task, parse_positive(n, "steps")?))
+        }
+    }
 }
 
 fn parse_eval_episodes(s: &str) -> Result<usize, String> {
@@ -144,7 +181,8 @@ mod tests {
         assert_eq!(a.algos, vec![Algo::Trgail, Algo::Gail, Algo::Ppo, Algo::Bc, Algo::BcPpo]);
         assert_eq!(a.seeds, 2);
         assert_eq!(a.seed_list, None);
-        assert_eq!((a.steps, a.eval_episodes, a.record, a.dry_run), (None, None, false, false));
+        assert_eq!((a.steps.is_empty(), a.eval_episodes, a.record, a.dry_run), (true, None, false, false));
+        assert_eq!(a.steps_for(Task::Pusher), None);
         assert_eq!(a.out, PathBuf::from("results"));
     }
 
@@ -173,7 +211,17 @@ mod tests {
         assert_eq!(a.trajectories, vec![5, 1]);
         assert_eq!(a.algos, vec![Algo::BcPpo, Algo::Ppo]);
         assert_eq!(a.seed_list, Some(vec![3, 7]));
-        assert_eq!((a.steps, a.eval_episodes, a.record, a.dry_run), (Some(2000), Some(5), true, true));
+        assert_eq!((a.steps_for(Task::Thrower), a.eval_episodes, a.record, a.dry_run), (Some(2000), Some(5), true, true));
+    }
+
+    #[test]
+    fn experiment_steps_take_per_task_budgets() {
+        let a = parse(&["--steps", "thrower=3000,1000,pusher=5,thrower=4000"]).unwrap();
+        assert_eq!(a.steps_for(Task::Thrower), Some(4000));
+        assert_eq!(a.steps_for(Task::Pusher), Some(5));
+        assert_eq!(a.steps_for(Task::Striker), Some(1000));
+        let a = parse(&["--steps", "striker=7"]).unwrap();
+        assert_eq!((a.steps_for(Task::Striker), a.steps_for(Task::Pusher)), (Some(7), None));
     }
 
     #[test]
@@ -186,6 +234,9 @@ mod tests {
             (&["--trajectories", "1,x"][..], "not a whole number"),
             (&["--seeds", "0"][..], "seeds must be at least 1"),
             (&["--steps", "0"][..], "steps must be at least 1"),
+            (&["--steps", "thrower=0"][..], "steps must be at least 1"),
+            (&["--steps", "reacher=10"][..], "reacher"),
+            (&["--steps", "thrower=x"][..], "not a whole number"),
             (&["--eval-episodes", "0"][..], "eval-episodes must be at least 1"),
             (&["--seeds", "3", "--seed-list", "1"][..], "cannot be used with"),
         ] {

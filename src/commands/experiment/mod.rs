@@ -202,14 +202,15 @@ pub fn paper(args: &PaperArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The settings every run starts from: `--config` (or the defaults) with `--steps`,
-/// `--eval-episodes` and `--record` applied.
+/// The settings every run starts from: `--config` (or the defaults) with `--steps` (its
+/// entry for every task; [`plan_grid`] applies the per-task ones), `--eval-episodes` and
+/// `--record` applied.
 fn base_config(args: &PaperArgs) -> anyhow::Result<TrainConfig> {
     let mut base = match &args.config {
         Some(p) => TrainConfig::from_file(p)?,
         None => TrainConfig::default(),
     };
-    if let Some(s) = args.steps {
+    if let Some(s) = args.steps_all() {
         base.steps = s;
     }
     if let Some(e) = args.eval_episodes {
@@ -236,7 +237,12 @@ fn plan_grid(args: &PaperArgs, base: &TrainConfig) -> anyhow::Result<(Plan, Vec<
         bail!("trajectories must be at least 1 (got {k})");
     }
     let specs = grid(&tasks, &trajectories, &algos, &seeds);
-    let runs: Vec<(RunSpec, TrainConfig)> = specs.iter().map(|s| (*s, s.config(base))).collect();
+    let steps: BTreeMap<String, u64> =
+        tasks.iter().map(|&t| (t.name().to_string(), args.steps_for(t).unwrap_or(base.steps))).collect();
+    let runs: Vec<(RunSpec, TrainConfig)> = specs
+        .iter()
+        .map(|s| (*s, TrainConfig { steps: steps[s.task.name()], ..s.config(base) }))
+        .collect();
     for (spec, cfg) in &runs {
         cfg.validate().with_context(|| format!("invalid settings for {}", spec.label()))?;
     }
@@ -256,7 +262,8 @@ fn plan_grid(args: &PaperArgs, base: &TrainConfig) -> anyhow::Result<(Plan, Vec<
         }
     }
     let header = TableHeader {
-        steps: base.steps,
+        steps,
+        default_steps: base.steps,
         seeds,
         eval_episodes: base.eval_episodes,
         generated: host::utc_now(),
@@ -356,7 +363,8 @@ mod tests {
 
     fn header() -> TableHeader {
         TableHeader {
-            steps: 1000,
+            steps: BTreeMap::from([("pusher".to_string(), 1000)]),
+            default_steps: 1000,
             seeds: vec![0, 1],
             eval_episodes: 100,
             generated: "2024-01-01 00:00 UTC".into(),
@@ -554,6 +562,17 @@ mod tests {
             "{md}"
         );
         assert!(!md.contains("our demos"), "{md}");
+        assert!(!md.contains("Budget per task") && !md.contains("Budget 1000 env steps per run."), "{md}");
+        // Per-task budgets: stated at the top and in each task's section, and a record is
+        // judged against its own task's budget.
+        let mut per_task = header();
+        per_task.steps.insert("thrower".into(), 3000);
+        more[4].config["steps"] = 3000.into();
+        let md = render_markdown(&more, &layout, &per_task, &BTreeMap::new());
+        assert!(md.contains("Budget per task (env steps per run): pusher 1000, thrower 3000 · seeds 0, 1"), "{md}");
+        assert!(md.contains("## Pusher\n\nBudget 1000 env steps per run.\n\n### Score"), "{md}");
+        assert!(md.contains("## Thrower\n\nBudget 3000 env steps per run.\n\n### Score"), "{md}");
+        assert!(!md.contains("Note:"), "{md}");
     }
 
     #[test]

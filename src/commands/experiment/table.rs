@@ -46,8 +46,10 @@ impl Layout {
 /// The settings line at the top of the table.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TableHeader {
-    /// Env steps per run.
-    pub steps: u64,
+    /// Env steps per run of each task of the grid.
+    pub steps: BTreeMap<String, u64>,
+    /// Env steps per run of any other task (found among the records).
+    pub default_steps: u64,
     /// Seeds of the grid.
     pub seeds: Vec<u64>,
     /// Evaluation episodes per policy.
@@ -56,6 +58,13 @@ pub struct TableHeader {
     pub generated: String,
     /// The machine (text).
     pub machine: String,
+}
+
+impl TableHeader {
+    /// The budget of `task`'s runs.
+    pub fn steps_for(&self, task: &str) -> u64 {
+        self.steps.get(task).copied().unwrap_or(self.default_steps)
+    }
 }
 
 /// Mean and sample standard deviation (`None` for one value); `None` when empty.
@@ -171,10 +180,18 @@ pub fn render_markdown(
 ) -> String {
     let mut out = String::from("# TRGAIL and baselines: results against the paper\n\n");
     let seeds: Vec<String> = header.seeds.iter().map(u64::to_string).collect();
+    let budgets: Vec<(&String, u64)> = layout.tasks.iter().map(|t| (t, header.steps_for(t))).collect();
+    let one_budget = budgets.windows(2).all(|w| w[0].1 == w[1].1);
+    let budget = match budgets.first() {
+        Some((_, n)) if one_budget => format!("Budget {n} env steps per run"),
+        _ => {
+            let each: Vec<String> = budgets.iter().map(|(t, n)| format!("{t} {n}")).collect();
+            format!("Budget per task (env steps per run): {}", each.join(", "))
+        }
+    };
     let _ = writeln!(
         out,
-        "Budget {} env steps per run · seeds {} · {} evaluation episodes per policy · generated {} on {}.\n",
-        header.steps,
+        "{budget} · seeds {} · {} evaluation episodes per policy · generated {} on {}.\n",
         seeds.join(", "),
         header.eval_episodes,
         header.generated,
@@ -183,7 +200,7 @@ pub fn render_markdown(
     let other = records
         .iter()
         .filter(|r| {
-            r.config.get("steps").and_then(Value::as_u64) != Some(header.steps)
+            r.config.get("steps").and_then(Value::as_u64) != Some(header.steps_for(&r.task))
                 || r.config.get("eval_episodes").and_then(Value::as_u64) != Some(header.eval_episodes as u64)
         })
         .count();
@@ -209,7 +226,11 @@ pub fn render_markdown(
     for task in &layout.tasks {
         let ks = &layout.trajectories;
         let title = task.get(..1).map_or(String::new(), str::to_uppercase) + task.get(1..).unwrap_or("");
-        let _ = writeln!(out, "\n## {title}\n\n### Score\n");
+        let _ = writeln!(out, "\n## {title}\n");
+        if !one_budget {
+            let _ = writeln!(out, "Budget {} env steps per run.\n", header.steps_for(task));
+        }
+        out.push_str("### Score\n\n");
         table_head(&mut out, "algorithm", ks);
         row(&mut out, "Expert (paper)", ks.iter().map(|&k| paper_text(paper_score(task, None, k))));
         if ks.iter().any(|&k| demo_scores.contains_key(&(task.clone(), k))) {
