@@ -55,6 +55,13 @@ impl Algo {
     pub fn uses_bc(self) -> bool {
         matches!(self, Algo::Bc | Algo::BcPpo)
     }
+
+    /// Whether the run trains until `steps` env steps: every algorithm but bc, which runs
+    /// its `bc.steps` in a fixed number of rounds, each evaluated by one update's worth
+    /// of actor fragments.
+    pub fn uses_step_budget(self) -> bool {
+        !matches!(self, Algo::Bc)
+    }
 }
 
 impl std::fmt::Display for Algo {

@@ -307,7 +307,8 @@ fn paired<'a>(
 /// `cfg` as JSON without the settings its algorithm never reads, so that changing, say, the
 /// discriminator's defaults does not invalidate finished PPO or BC runs: the `[disc]` section
 /// matters only to trgail and gail, `[bc]` only to bc and bc+ppo, and of `[imitation]`
-/// trgail reads everything, gail all but `w_task`, ppo and bc+ppo only `w_task`, bc nothing.
+/// trgail reads everything, gail all but `w_task`, ppo and bc+ppo only `w_task`, bc nothing;
+/// bc does not read `steps` either (its length is `bc.steps`).
 pub(super) fn effective_settings(cfg: &TrainConfig) -> serde_json::Result<Value> {
     let mut v = serde_json::to_value(cfg)?;
     let Some(obj) = v.as_object_mut() else { return Ok(v) };
@@ -316,6 +317,9 @@ pub(super) fn effective_settings(cfg: &TrainConfig) -> serde_json::Result<Value>
     }
     if !cfg.algo.uses_bc() {
         obj.remove("bc");
+    }
+    if !cfg.algo.uses_step_budget() {
+        obj.remove("steps");
     }
     match (cfg.algo, obj.get_mut("imitation")) {
         (Algo::Trgail, _) | (_, None) => {}

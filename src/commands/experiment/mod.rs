@@ -500,6 +500,9 @@ mod tests {
         let status = |text: &str, spec: &RunSpec, cfg: TrainConfig| cell_status(Some(text), spec, &cfg);
         assert!(matches!(status(&ppo_text, &ppo, with(&ppo_cfg, 1e-3, wt, 0.5)), CellStatus::Cached(_)));
         assert!(matches!(status(&gail_text, &gail, with(&gail_cfg, lr, 7.0, wi)), CellStatus::Cached(_)));
+        // bc runs its own bc.steps, whatever the env-step budget.
+        let (bc, bc_cfg, bc_text) = cell(Algo::Bc, 1);
+        assert!(matches!(status(&bc_text, &bc, TrainConfig { steps: 2000, ..bc_cfg }), CellStatus::Cached(_)));
         for (s, want) in [
             (status(&gail_text, &gail, with(&gail_cfg, 1e-3, wt, wi)), "disc.lr"),
             (status(&ppo_text, &ppo, with(&ppo_cfg, lr, 7.0, wi)), "imitation.w_task"),

@@ -200,7 +200,7 @@ pub fn render_markdown(
     let other = records
         .iter()
         .filter(|r| {
-            r.config.get("steps").and_then(Value::as_u64) != Some(header.steps_for(&r.task))
+            (r.algo.uses_step_budget() && r.config.get("steps").and_then(Value::as_u64) != Some(header.steps_for(&r.task)))
                 || r.config.get("eval_episodes").and_then(Value::as_u64) != Some(header.eval_episodes as u64)
         })
         .count();
