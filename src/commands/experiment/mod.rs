@@ -576,6 +576,10 @@ mod tests {
         assert!(md.contains("## Pusher\n\nBudget 1000 env steps per run.\n\n### Score"), "{md}");
         assert!(md.contains("## Thrower\n\nBudget 3000 env steps per run.\n\n### Score"), "{md}");
         assert!(!md.contains("Note:"), "{md}");
+        // Seeds of cells beyond the grid's are stated too.
+        more[4].seed = 2;
+        let md = render_markdown(&more, &layout, &per_task, &BTreeMap::new());
+        assert!(md.contains("thrower 3000 · seeds 0, 1, 2 ·"), "{md}");
     }
 
     #[test]

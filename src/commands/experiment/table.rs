@@ -50,7 +50,7 @@ pub struct TableHeader {
     pub steps: BTreeMap<String, u64>,
     /// Env steps per run of any other task (found among the records).
     pub default_steps: u64,
-    /// Seeds of the grid.
+    /// Seeds of the grid (the table states these and any other seed among the records).
     pub seeds: Vec<u64>,
     /// Evaluation episodes per policy.
     pub eval_episodes: usize,
@@ -179,7 +179,11 @@ pub fn render_markdown(
     demo_scores: &BTreeMap<(String, usize), f64>,
 ) -> String {
     let mut out = String::from("# TRGAIL and baselines: results against the paper\n\n");
-    let seeds: Vec<String> = header.seeds.iter().map(u64::to_string).collect();
+    // The grid's seeds and those of cells from earlier grids found beside them.
+    let mut seeds: Vec<u64> = header.seeds.iter().copied().chain(records.iter().map(|r| r.seed)).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    let seeds: Vec<String> = seeds.iter().map(u64::to_string).collect();
     let budgets: Vec<(&String, u64)> = layout.tasks.iter().map(|t| (t, header.steps_for(t))).collect();
     let one_budget = budgets.windows(2).all(|w| w[0].1 == w[1].1);
     let budget = match budgets.first() {
