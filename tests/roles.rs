@@ -14,7 +14,7 @@ use trgail::run::learner::LearnerRole;
 use trgail::transport::{actor_links, free_port, Bus, LearnerLink, ZenohArgs};
 use trgail_actor::PolicySource;
 use trgail_learner::{LearnerIo, Ppo, PpoConfig};
-use trgail_proto::nets::NetSpec;
+use trgail_proto::NetSpec;
 use trgail_proto::{Header, RolloutFragment, MAGIC, PROTOCOL_VERSION};
 
 fn read_json(p: &std::path::Path) -> serde_json::Value {

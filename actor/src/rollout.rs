@@ -7,7 +7,7 @@ use crate::EnvError;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::sync::Arc;
-use trgail_proto::nets::InferencePolicy;
+use trgail_nets::InferencePolicy;
 
 /// A policy over a batch: fills actions [n, 7] from observations [n, 23].
 pub trait BatchPolicy {

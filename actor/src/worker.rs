@@ -12,7 +12,7 @@ use rand_chacha::ChaCha8Rng;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use trgail_proto::nets::InferencePolicy;
+use trgail_nets::InferencePolicy;
 use trgail_proto::{EpisodeSummary, Header, PolicySnapshot, RolloutFragment};
 
 /// Where policy snapshots come from.
@@ -282,7 +282,8 @@ impl RolloutWorker {
 mod tests {
     use super::*;
     use crate::Task;
-    use trgail_proto::nets::{random_policy_weights, NetSpec, ObsNormState};
+    use trgail_nets::random_policy_weights;
+    use trgail_proto::{NetSpec, ObsNormState};
 
     fn snapshot(version: u64) -> PolicySnapshot {
         let spec = NetSpec { obs_dim: OBS_DIM as u32, act_dim: ACT_DIM as u32, ..NetSpec::default() };

@@ -23,16 +23,17 @@
 //! mid-save never leaves a torn file (though it may pair new weights with the previous
 //! `meta.json`).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use candle_core::{Device, Tensor};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use trgail_proto::nets::{
-    disc_tensors, load_checked, tensors_to_bytes, varmap_to_bytes, F32Tensor, ObsNormState,
-    ObsNormalizer,
+use trgail_nets::checkpoint::{
+    check_format, create_dir, read_json, read_tensors, read_vars, write_json, write_tensors,
+    write_vars,
 };
+use trgail_nets::{disc_tensors, CheckpointError, ObsNormalizer};
+use trgail_proto::ObsNormState;
 
 use crate::error::DiscError;
 use crate::trainer::{DiscConfig, Discriminator};
@@ -42,9 +43,9 @@ pub const CHECKPOINT_FORMAT: &str = "trgail-discriminator-checkpoint/1";
 /// The network's file in a checkpoint directory.
 pub const CHECKPOINT_WEIGHTS: &str = "disc.safetensors";
 /// The optimizer's file.
-pub const CHECKPOINT_OPTIMIZER: &str = "optimizer.safetensors";
+pub const CHECKPOINT_OPTIMIZER: &str = trgail_nets::checkpoint::OPTIMIZER_FILE;
 /// The metadata file.
-pub const CHECKPOINT_META: &str = "meta.json";
+pub const CHECKPOINT_META: &str = trgail_nets::checkpoint::META_FILE;
 
 /// The contents of `meta.json`.
 #[derive(Debug, Serialize, Deserialize)]
@@ -94,18 +95,9 @@ impl Discriminator {
     /// Writes a checkpoint into `dir` (created if missing; an older checkpoint there is
     /// replaced). Expert and agent data are not saved (see the module docs).
     pub fn save_checkpoint(&self, dir: &Path) -> Result<(), DiscError> {
-        std::fs::create_dir_all(dir).map_err(|source| DiscError::Io {
-            path: dir.to_path_buf(),
-            source,
-        })?;
-        write_atomic(
-            &dir.join(CHECKPOINT_WEIGHTS),
-            &varmap_to_bytes(&self.varmap)?,
-        )?;
-        write_atomic(
-            &dir.join(CHECKPOINT_OPTIMIZER),
-            &tensors_to_bytes(&self.adam.moments()?)?,
-        )?;
+        create_dir(dir)?;
+        write_vars(&dir.join(CHECKPOINT_WEIGHTS), &self.varmap)?;
+        write_tensors(&dir.join(CHECKPOINT_OPTIMIZER), &self.adam.moments()?)?;
         let meta = Meta {
             format: CHECKPOINT_FORMAT.to_string(),
             config: self.config().clone(),
@@ -114,12 +106,7 @@ impl Discriminator {
             obs_norm: self.obs_norm.state().clone(),
             rng: (&self.rng).into(),
         };
-        let path = dir.join(CHECKPOINT_META);
-        let json = serde_json::to_vec_pretty(&meta).map_err(|source| DiscError::Json {
-            path: path.clone(),
-            source,
-        })?;
-        write_atomic(&path, &json)
+        Ok(write_json(&dir.join(CHECKPOINT_META), &meta)?)
     }
 
     /// Restores a discriminator from a checkpoint directory: config, weights, Adam moments and
@@ -128,69 +115,22 @@ impl Discriminator {
     /// the file.
     pub fn load_checkpoint(dir: &Path) -> Result<Discriminator, DiscError> {
         let meta_path = dir.join(CHECKPOINT_META);
-        let meta: Meta =
-            serde_json::from_slice(&read(&meta_path)?).map_err(|source| DiscError::Json {
-                path: meta_path.clone(),
-                source,
-            })?;
-        let corrupt = |reason: String| DiscError::Checkpoint {
-            path: meta_path.clone(),
-            reason,
-        };
-        if meta.format != CHECKPOINT_FORMAT {
-            return Err(corrupt(format!(
-                "format {:?}, this build reads {CHECKPOINT_FORMAT:?}",
-                meta.format
-            )));
-        }
+        let meta: Meta = read_json(&meta_path)?;
+        check_format(&meta_path, &meta.format.as_str(), &CHECKPOINT_FORMAT)?;
+        let corrupt = CheckpointError::corrupt(&meta_path);
         let mut d = Discriminator::new(meta.config).map_err(|e| corrupt(e.to_string()))?;
 
-        let weights_path = dir.join(CHECKPOINT_WEIGHTS);
         let in_dim = d.net().obs_dim() + d.net().act_dim();
         let expected = disc_tensors(in_dim, &d.config().hidden);
-        for (name, t) in checked(&weights_path, &expected)? {
-            let value = Tensor::from_vec(t.data, t.shape, &Device::Cpu)?;
-            d.varmap.set_one(&name, &value)?;
-        }
-        let opt_path = dir.join(CHECKPOINT_OPTIMIZER);
-        let moments = checked(&opt_path, &d.adam.moment_names())?;
+        read_vars(&mut d.varmap, &dir.join(CHECKPOINT_WEIGHTS), &expected)?;
+        let moments = read_tensors(&dir.join(CHECKPOINT_OPTIMIZER), &d.adam.moment_names())?;
         // Also re-reads the variables just restored.
         d.adam.restore(&moments, meta.adam_step)?;
 
         d.obs_norm = ObsNormalizer::from_state(meta.obs_norm, d.net().obs_dim() as u32)
             .map_err(|e| corrupt(format!("observation normalizer: {e}")))?;
-        d.rng = meta.rng.restore().map_err(corrupt)?;
+        d.rng = meta.rng.restore().map_err(&corrupt)?;
         d.version = meta.version;
         Ok(d)
     }
-}
-
-/// The tensors of the safetensors file at `path`, checked against `expected`.
-fn checked(
-    path: &Path,
-    expected: &[(String, Vec<usize>)],
-) -> Result<std::collections::BTreeMap<String, F32Tensor>, DiscError> {
-    load_checked(&read(path)?, expected).map_err(|source| DiscError::CheckpointWeights {
-        path: path.to_path_buf(),
-        source,
-    })
-}
-
-fn read(path: &Path) -> Result<Vec<u8>, DiscError> {
-    std::fs::read(path).map_err(|source| DiscError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
-}
-
-/// Writes `bytes` to `path.tmp`, then renames it to `path`.
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), DiscError> {
-    let mut tmp: PathBuf = path.to_path_buf();
-    tmp.as_mut_os_string().push(".tmp");
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| DiscError::Io { path, source }
-    };
-    std::fs::write(&tmp, bytes).map_err(io(&tmp))?;
-    std::fs::rename(&tmp, path).map_err(io(path))
 }

@@ -1,9 +1,7 @@
 //! [`DiscError`]: why a discriminator call failed.
 
-use std::path::PathBuf;
-
 use thiserror::Error;
-use trgail_proto::nets::NetError;
+use trgail_nets::{CheckpointError, NetError};
 
 /// A discriminator call was refused or a tensor op failed. Nothing is half-applied: a refused
 /// call leaves the discriminator as it was, except where a variant says otherwise.
@@ -44,42 +42,10 @@ pub enum DiscError {
     /// A training step needs both expert and agent data.
     #[error("no {0} transitions yet")]
     Empty(&'static str),
-    /// Reading or writing a checkpoint file failed.
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The file or directory.
-        path: PathBuf,
-        /// The IO error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// A checkpoint's `meta.json` is not JSON of the expected shape.
-    #[error("{}: {source}", path.display())]
-    Json {
-        /// The file.
-        path: PathBuf,
-        /// The JSON error.
-        #[source]
-        source: serde_json::Error,
-    },
-    /// A checkpoint holds inconsistent state (another format, an invalid config, normalizer or
-    /// rng state).
-    #[error("{}: {reason}", path.display())]
-    Checkpoint {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong.
-        reason: String,
-    },
-    /// A checkpoint's safetensors file holds the wrong tensors (names, shapes, dtype, values).
-    #[error("{}: {source}", path.display())]
-    CheckpointWeights {
-        /// The file.
-        path: PathBuf,
-        /// The mismatch.
-        #[source]
-        source: NetError,
-    },
+    /// A checkpoint file could not be read or written, or is corrupt (another format, an
+    /// invalid config, normalizer or rng state, the wrong tensors); the error names the file.
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
     /// The transport refused to carry a message (from a [`DiscIo`](crate::DiscIo)).
     #[error("transport: {0}")]
     Transport(String),

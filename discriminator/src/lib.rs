@@ -14,9 +14,9 @@
 //! ```
 //!
 //! - [`DiscriminatorNet`]: the MLP (tanh hidden layers, one logit), under `vb.pp("disc")`;
-//!   its tensor schema is proto's [`disc_tensors`](trgail_proto::nets::disc_tensors).
+//!   its tensor schema is proto's [`disc_tensors`](trgail_nets::disc_tensors).
 //! - [`Discriminator`]: net + observation normalizer + Adam (proto's
-//!   [`Adam`](trgail_proto::nets::Adam): host-side moments, global gradient-norm clipping) +
+//!   [`Adam`](trgail_nets::Adam): host-side moments, global gradient-norm clipping) +
 //!   expert set + agent ring buffer; [`Discriminator::train_step`] does one balanced BCE step
 //!   and returns [`Metrics`]; [`Discriminator::snapshot`] gives the wire message.
 //! - Checkpoints ([`Discriminator::save_checkpoint`], [`Discriminator::load_checkpoint`]):
@@ -29,7 +29,7 @@
 //! - [`DiscConfig`]: hyper-parameters. [`DiscError`]: every failure (never a panic).
 //!
 //! The crate knows nothing about PPO: the learner scores transitions with proto's
-//! [`DiscScorer`](trgail_proto::nets::DiscScorer) (the same function as
+//! [`DiscScorer`](trgail_nets::DiscScorer) (the same function as
 //! [`Discriminator::logits`], in plain Rust) and turns logits into the imitation reward
 //! (`log D = −softplus(−logit)`) itself.
 
@@ -50,4 +50,3 @@ pub use service::{
     DiscIncoming, DiscIo, DiscService, DiscServiceConfig, DiscSummary, MAX_BACKLOG_FRAGMENTS,
 };
 pub use trainer::{DiscConfig, Discriminator, Metrics, DISC_ADAM_EPS};
-pub use trgail_proto::nets::{DISC_HEAD, DISC_PREFIX};

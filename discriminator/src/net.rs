@@ -3,24 +3,14 @@
 use candle_core::{DType, Device, Tensor};
 use candle_nn::{VarBuilder, VarMap};
 use rand::Rng;
-use trgail_proto::nets::{
-    disc_action, disc_tensors, init_mlp, linear, tanh, DISC_HEAD, DISC_PREFIX,
-};
+use trgail_nets::{disc_action, disc_layer_dims, disc_tensors, init_mlp, Mlp, DISC_HEAD, DISC_PREFIX};
 
 use crate::error::DiscError;
 
-/// A dense layer `y = x · Wᵀ + b`.
-#[derive(Debug, Clone)]
-struct Dense {
-    weight: Tensor,
-    bias: Tensor,
-}
-
-/// The discriminator MLP: hidden layers `disc.l{i}` (tanh), head `disc.logit`.
+/// The discriminator MLP (nets' [`Mlp`]): hidden layers `disc.l{i}` (tanh), head `disc.logit`.
 #[derive(Debug, Clone)]
 pub struct DiscriminatorNet {
-    hidden: Vec<Dense>,
-    head: Dense,
+    mlp: Mlp,
     obs_dim: usize,
     act_dim: usize,
     act_low: Vec<f32>,
@@ -54,23 +44,9 @@ impl DiscriminatorNet {
         if hidden.is_empty() || hidden.contains(&0) {
             return Err(DiscError::Config(format!("hidden widths {hidden:?}")));
         }
-        let vb = vb.pp(DISC_PREFIX);
-        let dense = |name: &str, input: usize, output: usize| -> Result<Dense, DiscError> {
-            let vb = vb.pp(name);
-            Ok(Dense {
-                weight: vb.get((output, input), "weight")?,
-                bias: vb.get(output, "bias")?,
-            })
-        };
-        let mut layers = Vec::with_capacity(hidden.len());
-        let mut input = obs_dim + act_dim;
-        for (i, &h) in hidden.iter().enumerate() {
-            layers.push(dense(&format!("l{i}"), input, h)?);
-            input = h;
-        }
+        let dims = disc_layer_dims(obs_dim + act_dim, hidden);
         Ok(Self {
-            hidden: layers,
-            head: dense(DISC_HEAD, input, 1)?,
+            mlp: Mlp::new(&vb.pp(DISC_PREFIX), &dims, DISC_HEAD)?,
             obs_dim,
             act_dim,
             act_low,
@@ -132,35 +108,22 @@ impl DiscriminatorNet {
 
     /// x: `[B, obs+act]` (from [`Self::input`]) → logits `[B]`.
     pub fn forward(&self, x: &Tensor) -> Result<Tensor, DiscError> {
-        Ok(self.forward_hidden(x)?.0.squeeze(1)?)
-    }
-
-    /// Logits `[B, 1]` and the hidden activations, layer by layer.
-    fn forward_hidden(&self, x: &Tensor) -> Result<(Tensor, Vec<Tensor>), DiscError> {
-        let mut h = x.clone();
-        let mut acts = Vec::with_capacity(self.hidden.len());
-        for layer in &self.hidden {
-            h = tanh(&linear(&h, &layer.weight, &layer.bias)?)?;
-            acts.push(h.clone());
-        }
-        Ok((linear(&h, &self.head.weight, &self.head.bias)?, acts))
+        Ok(self.mlp.forward(x)?.squeeze(1)?)
     }
 
     /// Logits `[B]` and `∂logit/∂x` `[B, obs+act]`, the latter written out analytically
     /// (back through the tanh layers with plain tensor ops) so a penalty on it can itself be
     /// differentiated: candle has no double backward.
     pub fn forward_with_input_grad(&self, x: &Tensor) -> Result<(Tensor, Tensor), DiscError> {
-        let (logits, acts) = self.forward_hidden(x)?;
+        let (logits, acts) = self.mlp.forward_hidden(x)?;
         let b = x.dim(0)?;
+        let head = self.mlp.head().weight();
         // g: ∂logit/∂h_last, [B, h_last].
-        let mut g = self
-            .head
-            .weight
-            .broadcast_as((b, self.head.weight.dim(1)?))?;
-        for (layer, h) in self.hidden.iter().zip(&acts).rev() {
+        let mut g = head.broadcast_as((b, head.dim(1)?))?;
+        for (layer, h) in self.mlp.hidden().iter().zip(&acts).rev() {
             // Through tanh (1 − h²), then through the layer's weight [out, in].
             let dpre = (g * (1.0 - h.sqr()?)?)?;
-            g = dpre.matmul(&layer.weight)?;
+            g = dpre.matmul(layer.weight())?;
         }
         Ok((logits.squeeze(1)?, g))
     }

@@ -5,9 +5,8 @@ use candle_nn::VarMap;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use trgail_proto::nets::{
-    varmap_to_bytes, Adam, ObsNormalizer, DEFAULT_OBS_CLIP, MAX_HIDDEN_LAYERS, MAX_HIDDEN_WIDTH,
-};
+use trgail_nets::{varmap_to_bytes, Adam, ObsNormalizer, DEFAULT_OBS_CLIP};
+use trgail_proto::{MAX_HIDDEN_LAYERS, MAX_HIDDEN_WIDTH};
 use trgail_proto::{DiscriminatorSnapshot, Header, MAX_ACT_DIM, MAX_OBS_DIM};
 
 use crate::buffer::Transitions;
@@ -348,7 +347,7 @@ impl Discriminator {
 
     /// The current network as a [`DiscriminatorSnapshot`] stamped with `header`: version,
     /// widths, safetensors bytes of every `disc.*` variable, the normalizer state and the action
-    /// range. Load it with [`DiscScorer::from_snapshot`](trgail_proto::nets::DiscScorer).
+    /// range. Load it with [`DiscScorer::from_snapshot`](trgail_nets::DiscScorer).
     pub fn snapshot(&self, header: Header) -> Result<DiscriminatorSnapshot, DiscError> {
         let narrow = |what: &str, v: usize| {
             u32::try_from(v).map_err(|_| DiscError::Config(format!("{what} {v} exceeds u32")))

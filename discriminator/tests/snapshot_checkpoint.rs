@@ -8,7 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use trgail_discriminator::{
     DiscConfig, DiscError, Discriminator, CHECKPOINT_META, CHECKPOINT_OPTIMIZER, CHECKPOINT_WEIGHTS,
 };
-use trgail_proto::nets::{DiscScorer, NetError};
+use trgail_nets::{CheckpointError, DiscScorer, NetError};
 use trgail_proto::{decode, encode, DiscriminatorSnapshot, Header};
 
 const OBS: usize = 23;
@@ -164,7 +164,7 @@ fn missing_corrupt_and_mismatched_checkpoints_are_clear_errors() {
     let dir = temp_dir("corrupt");
     assert!(matches!(
         Discriminator::load_checkpoint(&dir),
-        Err(DiscError::Io { path, .. }) if path == dir.join(CHECKPOINT_META)
+        Err(DiscError::Checkpoint(CheckpointError::Io { path, .. })) if path == dir.join(CHECKPOINT_META)
     ));
     t.disc.save_checkpoint(&dir).unwrap();
     let meta_path = dir.join(CHECKPOINT_META);
@@ -176,7 +176,7 @@ fn missing_corrupt_and_mismatched_checkpoints_are_clear_errors() {
     std::fs::write(&weights, &good_weights[..good_weights.len() / 2]).unwrap();
     assert!(matches!(
         Discriminator::load_checkpoint(&dir),
-        Err(DiscError::CheckpointWeights { path, source: NetError::Safetensors(_) }) if path == weights
+        Err(DiscError::Checkpoint(CheckpointError::Weights { path, source: NetError::Safetensors(_) })) if path == weights
     ));
     let other = Discriminator::new(DiscConfig {
         hidden: vec![32],
@@ -188,12 +188,12 @@ fn missing_corrupt_and_mismatched_checkpoints_are_clear_errors() {
     std::fs::copy(other_dir.join(CHECKPOINT_WEIGHTS), &weights).unwrap();
     assert!(matches!(
         Discriminator::load_checkpoint(&dir),
-        Err(DiscError::CheckpointWeights {
+        Err(DiscError::Checkpoint(CheckpointError::Weights {
             source: NetError::Shape { .. }
                 | NetError::MissingTensor { .. }
                 | NetError::UnexpectedTensor { .. },
             ..
-        })
+        }))
     ));
     std::fs::write(&weights, &good_weights).unwrap();
 
@@ -205,12 +205,12 @@ fn missing_corrupt_and_mismatched_checkpoints_are_clear_errors() {
     .unwrap();
     assert!(matches!(
         Discriminator::load_checkpoint(&dir),
-        Err(DiscError::CheckpointWeights { path, .. }) if path == dir.join(CHECKPOINT_OPTIMIZER)
+        Err(DiscError::Checkpoint(CheckpointError::Weights { path, .. })) if path == dir.join(CHECKPOINT_OPTIMIZER)
     ));
     std::fs::remove_file(dir.join(CHECKPOINT_OPTIMIZER)).unwrap();
     assert!(matches!(
         Discriminator::load_checkpoint(&dir),
-        Err(DiscError::Io { .. })
+        Err(DiscError::Checkpoint(CheckpointError::Io { .. }))
     ));
     t.disc.save_checkpoint(&dir).unwrap();
 
@@ -218,7 +218,7 @@ fn missing_corrupt_and_mismatched_checkpoints_are_clear_errors() {
     std::fs::write(&meta_path, b"{ not json").unwrap();
     assert!(matches!(
         Discriminator::load_checkpoint(&dir),
-        Err(DiscError::Json { path, .. }) if path == meta_path
+        Err(DiscError::Checkpoint(CheckpointError::Json { path, .. })) if path == meta_path
     ));
     for (from, to) in [
         (
@@ -232,7 +232,7 @@ fn missing_corrupt_and_mismatched_checkpoints_are_clear_errors() {
         std::fs::write(&meta_path, meta.replacen(from, to, 1)).unwrap();
         let err = Discriminator::load_checkpoint(&dir);
         assert!(
-            matches!(&err, Err(DiscError::Checkpoint { path, .. }) if *path == meta_path),
+            matches!(&err, Err(DiscError::Checkpoint(CheckpointError::Corrupt { path, .. })) if *path == meta_path),
             "{from}: {err:?}",
             err = err.err()
         );

@@ -12,7 +12,7 @@ use std::time::Instant;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use trgail_learner::{Ppo, PpoConfig};
-use trgail_proto::nets::InferencePolicy;
+use trgail_nets::InferencePolicy;
 use trgail_proto::{Header, RolloutFragment};
 
 /// `count` fragments of `n_envs × steps` from `policy` on random observations, episodes

@@ -6,7 +6,8 @@ use std::ops::Range;
 
 use candle_core::{Device, Tensor};
 use rand::Rng;
-use trgail_proto::nets::{NetSpec, ObsNormalizer, ValueNet};
+use trgail_nets::{ObsNormalizer, ValueNet};
+use trgail_proto::NetSpec;
 use trgail_proto::{Message, RolloutFragment};
 
 use crate::config::PpoConfig;

@@ -24,11 +24,12 @@ use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use trgail_proto::nets::{gaussian_log_prob, NetError, POLICY_PREFIX};
+use trgail_nets::{gaussian_log_prob, NetError};
+use trgail_proto::POLICY_PREFIX;
 
 use crate::error::LearnerError;
 use crate::ppo::Ppo;
-use crate::Adam;
+use trgail_nets::Adam;
 
 /// Rows per chunk of [`Bc::evaluate`].
 const EVAL_CHUNK: usize = 4096;
@@ -490,7 +491,8 @@ mod tests {
     use candle_core::DType;
     use candle_nn::VarBuilder;
     use rand::Rng;
-    use trgail_proto::nets::{InferencePolicy, NetSpec, ValueNet};
+    use trgail_nets::{InferencePolicy, ValueNet};
+    use trgail_proto::NetSpec;
     use trgail_proto::Header;
 
     const OBS: usize = 6;
@@ -703,14 +705,14 @@ mod tests {
             min_log_std: -3.0,
             ..BcConfig::default()
         };
-        let value_before = trgail_proto::nets::varmap_to_bytes(&ppo.value_vars).unwrap();
+        let value_before = trgail_nets::varmap_to_bytes(&ppo.value_vars).unwrap();
         let ppo_adam_steps = ppo.adam.step_count();
         let mut bc = Bc::new(cfg, &mut ppo, &obs, &act).unwrap();
         let m = bc.train(&mut ppo, 3000).unwrap();
         let log_std = ppo.policy.log_std().to_vec1::<f32>().unwrap();
         assert!(log_std.iter().all(|&v| v == -3.0), "{log_std:?} {m:?}");
         assert_eq!(
-            trgail_proto::nets::varmap_to_bytes(&ppo.value_vars).unwrap(),
+            trgail_nets::varmap_to_bytes(&ppo.value_vars).unwrap(),
             value_before
         );
         assert_eq!(ppo.adam.step_count(), ppo_adam_steps);
@@ -725,7 +727,7 @@ mod tests {
         let (obs, act) = demos(256, 6);
         let mut bc = Bc::new(BcConfig::default(), &mut ppo, &obs, &act).unwrap();
         bc.train(&mut ppo, 200).unwrap();
-        let cloned = trgail_proto::nets::varmap_to_bytes(&ppo.policy_vars).unwrap();
+        let cloned = trgail_nets::varmap_to_bytes(&ppo.policy_vars).unwrap();
 
         // A PPO-optimizer step on a value-only loss: the policy's gradient is 0 and its
         // moments are 0, so its values must stay exactly as BC left them.
@@ -740,7 +742,7 @@ mod tests {
             .backward()
             .unwrap();
         ppo.adam.step(&grads, 1e-3, 0.5).unwrap();
-        let after_ppo = trgail_proto::nets::varmap_to_bytes(&ppo.policy_vars).unwrap();
+        let after_ppo = trgail_nets::varmap_to_bytes(&ppo.policy_vars).unwrap();
         assert_eq!(after_ppo, cloned);
 
         // A PPO-optimizer step that moves log_std down by ≈ 0.07 (lr 0.1, Adam's second

@@ -10,21 +10,23 @@
 //! ```
 //!
 //! Each file is written to `<name>.tmp` and renamed into place, `meta.json` last, so a crash
-//! mid-save leaves the previous checkpoint's `meta.json` and never a torn file.
+//! mid-save leaves the previous checkpoint's `meta.json` and never a torn file (the files and
+//! their errors are nets' [`checkpoint`](trgail_nets::checkpoint) helpers).
 //!
 //! The normalizer's and scaler's f64 state is written as shortest-roundtrip decimal strings
 //! (`"0.1234"`, `"1e-300"`): serde_json's default number parser is only accurate to about an
 //! ulp, and a resumed run should continue bit for bit.
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use candle_core::{Device, Tensor};
-use candle_nn::VarMap;
 use serde::{Deserialize, Serialize};
-use trgail_proto::nets::{
-    load_checked, tensors_to_bytes, varmap_to_bytes, NetSpec, ObsNormState, ObsNormalizer,
+use trgail_nets::checkpoint::{
+    check_format, create_dir, read_json, read_tensors, read_vars, write_json, write_tensors,
+    write_vars,
 };
+use trgail_nets::{CheckpointError, ObsNormalizer};
+use trgail_proto::{NetSpec, ObsNormState};
 
 use crate::config::PpoConfig;
 use crate::error::LearnerError;
@@ -38,10 +40,7 @@ pub const CHECKPOINT_FORMAT: u32 = 1;
 pub const POLICY_FILE: &str = "policy.safetensors";
 /// The value network's file.
 pub const VALUE_FILE: &str = "value.safetensors";
-/// The optimizer's file.
-pub const OPTIMIZER_FILE: &str = "optimizer.safetensors";
-/// The metadata file.
-pub const META_FILE: &str = "meta.json";
+pub use trgail_nets::checkpoint::{META_FILE, OPTIMIZER_FILE};
 
 /// The contents of `meta.json`.
 #[derive(Debug, Serialize, Deserialize)]
@@ -170,16 +169,10 @@ impl Ppo {
         dir: &Path,
         extra: serde_json::Value,
     ) -> Result<(), LearnerError> {
-        std::fs::create_dir_all(dir).map_err(|source| LearnerError::Io {
-            path: dir.to_path_buf(),
-            source,
-        })?;
-        write_atomic(&dir.join(POLICY_FILE), &varmap_to_bytes(&self.policy_vars)?)?;
-        write_atomic(&dir.join(VALUE_FILE), &varmap_to_bytes(&self.value_vars)?)?;
-        write_atomic(
-            &dir.join(OPTIMIZER_FILE),
-            &tensors_to_bytes(&self.adam.moments()?)?,
-        )?;
+        create_dir(dir)?;
+        write_vars(&dir.join(POLICY_FILE), &self.policy_vars)?;
+        write_vars(&dir.join(VALUE_FILE), &self.value_vars)?;
+        write_tensors(&dir.join(OPTIMIZER_FILE), &self.adam.moments()?)?;
         let meta = Meta {
             format: CHECKPOINT_FORMAT,
             config: self.cfg.clone(),
@@ -191,12 +184,7 @@ impl Ppo {
             reward_scaler: (&self.reward_scaler).into(),
             extra,
         };
-        let path = dir.join(META_FILE);
-        let json = serde_json::to_vec_pretty(&meta).map_err(|source| LearnerError::Json {
-            path: path.clone(),
-            source,
-        })?;
-        write_atomic(&path, &json)
+        Ok(write_json(&dir.join(META_FILE), &meta)?)
     }
 
     /// Restores a learner from a checkpoint directory: weights, Adam moments and step count,
@@ -205,41 +193,21 @@ impl Ppo {
     /// naming the file.
     pub fn load_checkpoint(dir: &Path) -> Result<(Ppo, serde_json::Value), LearnerError> {
         let meta_path = dir.join(META_FILE);
-        let meta: Meta =
-            serde_json::from_slice(&read(&meta_path)?).map_err(|source| LearnerError::Json {
-                path: meta_path.clone(),
-                source,
-            })?;
-        let corrupt = |reason: String| LearnerError::Checkpoint {
-            path: meta_path.clone(),
-            reason,
-        };
-        if meta.format != CHECKPOINT_FORMAT {
-            return Err(corrupt(format!(
-                "format {}, this build reads {CHECKPOINT_FORMAT}",
-                meta.format
-            )));
-        }
+        let meta: Meta = read_json(&meta_path)?;
+        check_format(&meta_path, &meta.format, &CHECKPOINT_FORMAT)?;
+        let corrupt = CheckpointError::corrupt(&meta_path);
         let mut ppo = Ppo::new(meta.config, meta.spec).map_err(|e| corrupt(e.to_string()))?;
-        load_vars(
+        read_vars(
             &mut ppo.policy_vars,
             &dir.join(POLICY_FILE),
             &ppo.spec.policy_tensors(),
         )?;
-        load_vars(
+        read_vars(
             &mut ppo.value_vars,
             &dir.join(VALUE_FILE),
             &ppo.spec.value_tensors(),
         )?;
-
-        let opt_path = dir.join(OPTIMIZER_FILE);
-        let moments =
-            load_checked(&read(&opt_path)?, &ppo.adam.moment_names()).map_err(|source| {
-                LearnerError::CheckpointWeights {
-                    path: opt_path.clone(),
-                    source,
-                }
-            })?;
+        let moments = read_tensors(&dir.join(OPTIMIZER_FILE), &ppo.adam.moment_names())?;
         ppo.adam.restore(&moments, meta.adam_step)?;
 
         ppo.obs_norm = ObsNormalizer::from_state((&meta.obs_norm).into(), ppo.spec.obs_dim)
@@ -254,52 +222,12 @@ impl Ppo {
             return Err(corrupt(format!(
                 "reward scaler: count {}, mean {}, var {}",
                 s.count, s.mean, s.var
-            )));
+            ))
+            .into());
         }
         ppo.reward_scaler = s;
         ppo.version = meta.version;
         ppo.env_steps = meta.env_steps;
         Ok((ppo, meta.extra))
     }
-}
-
-/// Sets every variable of `vars` from the safetensors file at `path`, checked against `expected`.
-fn load_vars(
-    vars: &mut VarMap,
-    path: &Path,
-    expected: &[(String, Vec<usize>)],
-) -> Result<(), LearnerError> {
-    let tensors =
-        load_checked(&read(path)?, expected).map_err(|source| LearnerError::CheckpointWeights {
-            path: path.to_path_buf(),
-            source,
-        })?;
-    for (name, t) in tensors {
-        let value = Tensor::from_vec(t.data, t.shape, &Device::Cpu)
-            .map_err(LearnerError::candle("building a checkpoint tensor"))?;
-        vars.set_one(&name, &value)
-            .map_err(LearnerError::candle("restoring a checkpoint variable"))?;
-    }
-    Ok(())
-}
-
-fn read(path: &Path) -> Result<Vec<u8>, LearnerError> {
-    std::fs::read(path).map_err(|source| LearnerError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
-}
-
-/// Writes `bytes` to `path.tmp`, then renames it to `path`.
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), LearnerError> {
-    let mut tmp: PathBuf = path.to_path_buf();
-    tmp.as_mut_os_string().push(".tmp");
-    std::fs::write(&tmp, bytes).map_err(|source| LearnerError::Io {
-        path: tmp.clone(),
-        source,
-    })?;
-    std::fs::rename(&tmp, path).map_err(|source| LearnerError::Io {
-        path: path.to_path_buf(),
-        source,
-    })
 }

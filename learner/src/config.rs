@@ -2,7 +2,7 @@
 //! (CleanRL's `ppo_continuous_action.py`). Derived values are methods, not fields.
 
 use serde::{Deserialize, Serialize};
-use trgail_proto::nets::NetSpec;
+use trgail_proto::NetSpec;
 
 use crate::error::LearnerError;
 

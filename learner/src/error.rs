@@ -1,9 +1,7 @@
 //! [`LearnerError`]: every way the learner can refuse input or fail, matchable.
 
-use std::path::PathBuf;
-
 use thiserror::Error;
-use trgail_proto::nets::NetError;
+use trgail_nets::{CheckpointError, NetError};
 use trgail_proto::ValidationError;
 
 /// A learner call failed. Nothing is half-applied: an update that fails leaves the networks,
@@ -69,32 +67,9 @@ pub enum LearnerError {
         /// Minibatch index.
         minibatch: usize,
     },
-    /// Reading or writing a checkpoint file failed.
-    #[error("{}: {source}", path.display())]
-    Io {
-        /// The file or directory.
-        path: PathBuf,
-        /// The IO error.
-        #[source]
-        source: std::io::Error,
-    },
-    /// A checkpoint's `meta.json` is not valid JSON of the expected shape.
-    #[error("{}: {source}", path.display())]
-    Json {
-        /// The file.
-        path: PathBuf,
-        /// The JSON error.
-        #[source]
-        source: serde_json::Error,
-    },
-    /// A checkpoint file holds the wrong tensors or inconsistent state.
-    #[error("{}: {reason}", path.display())]
-    Checkpoint {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong.
-        reason: String,
-    },
+    /// A checkpoint file could not be read or written, or is corrupt (the error names it).
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
     /// The reward needs a discriminator snapshot and none has arrived (is the discriminator
     /// service running, with the expert stream?).
     #[error("the imitation reward needs a discriminator snapshot and none has arrived: is the discriminator (and the expert stream) running?")]
@@ -117,15 +92,6 @@ pub enum LearnerError {
     Bc {
         /// What does not match.
         reason: String,
-    },
-    /// A checkpoint's weights file does not match its spec.
-    #[error("{}: {source}", path.display())]
-    CheckpointWeights {
-        /// The file.
-        path: PathBuf,
-        /// The mismatch.
-        #[source]
-        source: NetError,
     },
 }
 

@@ -9,7 +9,7 @@
 use std::collections::{HashMap, VecDeque};
 
 use serde::Serialize;
-use trgail_proto::nets::DiscScorer;
+use trgail_nets::DiscScorer;
 use trgail_proto::{DiscriminatorSnapshot, RolloutFragment};
 
 use crate::error::LearnerError;

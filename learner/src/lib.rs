@@ -17,7 +17,7 @@
 //!
 //! The math is in small pure modules with hand-computed tests: [`gae()`], [`ppo_loss`],
 //! [`RewardScaler`], [`Adam`]; the networks and the observation normalizer are shared with the
-//! actors through [`trgail_proto::nets`]. [`LearnerService`] is the loop around [`Ppo`]: it
+//! actors through [`trgail_nets`]. [`LearnerService`] is the loop around [`Ppo`]: it
 //! takes fragments from a [`LearnerIo`], enforces the policy lag, updates and publishes.
 //!
 //! Threads: candle's CPU ops use a rayon pool, and for these small MLPs one thread is faster:
@@ -37,7 +37,6 @@ mod reward;
 mod reward_scale;
 mod service;
 
-pub use trgail_proto::nets::{Adam, BETA1, BETA2};
 pub use batch::{explained_variance, minibatch_ranges};
 pub use bc::{Bc, BcConfig, BcMetrics};
 pub use checkpoint::{CHECKPOINT_FORMAT, META_FILE, OPTIMIZER_FILE, POLICY_FILE, VALUE_FILE};

@@ -22,9 +22,8 @@ use candle_nn::VarMap;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use trgail_proto::nets::{
-    varmap_to_bytes, Adam, NetError, NetSpec, ObsNormalizer, PolicyNet, ValueNet,
-};
+use trgail_nets::{varmap_to_bytes, Adam, NetError, ObsNormalizer, PolicyNet, ValueNet};
+use trgail_proto::NetSpec;
 use trgail_proto::{Header, PolicySnapshot, RolloutFragment};
 
 use crate::batch::{check_fragments, minibatch_ranges, permutation, Batch, BatchPrep};
@@ -92,7 +91,7 @@ impl Ppo {
     pub fn new(cfg: PpoConfig, spec: NetSpec) -> Result<Self, LearnerError> {
         cfg.validate()?;
         spec.validate()
-            .map_err(|e| LearnerError::Net(trgail_proto::nets::NetError::Spec(e)))?;
+            .map_err(|e| LearnerError::Net(trgail_nets::NetError::Spec(e)))?;
         if spec.hidden != cfg.hidden {
             return Err(LearnerError::Config {
                 field: "hidden",

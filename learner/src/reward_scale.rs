@@ -10,7 +10,8 @@
 use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
-use trgail_proto::nets::{batch_moments, merge_moments, INITIAL_COUNT, NORM_EPS};
+use trgail_nets::{batch_moments, merge_moments, NORM_EPS};
+use trgail_proto::INITIAL_COUNT;
 
 use crate::error::LearnerError;
 

@@ -7,6 +7,7 @@ use std::path::PathBuf;
 
 use common::{collect, Envs};
 use trgail_learner::{LearnerError, Ppo, PpoConfig, UpdateMetrics};
+use trgail_nets::CheckpointError;
 use trgail_proto::Header;
 
 fn temp_dir(name: &str) -> PathBuf {
@@ -88,7 +89,7 @@ fn missing_and_corrupt_files_are_named() {
     let bytes = std::fs::read(&opt).unwrap();
     std::fs::write(&opt, &bytes[..bytes.len() / 2]).unwrap();
     match Ppo::load_checkpoint(&dir) {
-        Err(LearnerError::CheckpointWeights { path, .. }) => assert_eq!(path, opt),
+        Err(LearnerError::Checkpoint(CheckpointError::Weights { path, .. })) => assert_eq!(path, opt),
         other => panic!("{other:?}"),
     }
     std::fs::write(&opt, &bytes).unwrap();
@@ -99,9 +100,9 @@ fn missing_and_corrupt_files_are_named() {
             hidden: vec![8],
             ..PpoConfig::default()
         },
-        trgail_proto::nets::NetSpec {
+        trgail_proto::NetSpec {
             hidden: vec![8],
-            ..trgail_proto::nets::NetSpec::new(2, 2)
+            ..trgail_proto::NetSpec::new(2, 2)
         },
     )
     .unwrap();
@@ -114,7 +115,7 @@ fn missing_and_corrupt_files_are_named() {
     std::fs::copy(other_dir.join("value.safetensors"), &value).unwrap();
     let err = Ppo::load_checkpoint(&dir).unwrap_err();
     assert!(
-        matches!(&err, LearnerError::CheckpointWeights { path, .. } if *path == value),
+        matches!(&err, LearnerError::Checkpoint(CheckpointError::Weights { path, .. }) if *path == value),
         "{err:?}"
     );
     assert!(err.to_string().contains("value.safetensors"), "{err}");
@@ -123,18 +124,18 @@ fn missing_and_corrupt_files_are_named() {
     std::fs::remove_file(dir.join("policy.safetensors")).unwrap();
     let err = Ppo::load_checkpoint(&dir).unwrap_err();
     assert!(
-        matches!(&err, LearnerError::Io { path, .. } if path.ends_with("policy.safetensors")),
+        matches!(&err, LearnerError::Checkpoint(CheckpointError::Io { path, .. }) if path.ends_with("policy.safetensors")),
         "{err:?}"
     );
 
     let meta = dir.join("meta.json");
     std::fs::write(&meta, b"{ not json").unwrap();
     assert!(
-        matches!(Ppo::load_checkpoint(&dir), Err(LearnerError::Json { path, .. }) if path == meta)
+        matches!(Ppo::load_checkpoint(&dir), Err(LearnerError::Checkpoint(CheckpointError::Json { path, .. })) if path == meta)
     );
     assert!(matches!(
         Ppo::load_checkpoint(&temp_dir("nothing")),
-        Err(LearnerError::Io { .. })
+        Err(LearnerError::Checkpoint(CheckpointError::Io { .. }))
     ));
     let _ = std::fs::remove_dir_all(&dir);
     let _ = std::fs::remove_dir_all(&other_dir);

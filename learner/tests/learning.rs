@@ -14,7 +14,7 @@ use common::{collect, policy_of, reward, target, Envs, DIM, N_ENVS, STEPS};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use trgail_learner::{Ppo, PpoConfig, UpdateMetrics};
-use trgail_proto::nets::InferencePolicy;
+use trgail_nets::InferencePolicy;
 
 /// Mean reward of the policy's mean action over 1,000 fixed targets.
 fn deterministic_reward(policy: &InferencePolicy) -> f64 {

@@ -1,13 +1,12 @@
 //! The shared math the learner relies on, against direct computations: the Gaussian
-//! log-density and entropy of `trgail_proto::nets`, and the observation normalizer's merged
+//! log-density and entropy of `trgail_nets`, and the observation normalizer's merged
 //! moments.
 
 use candle_core::{Device, Tensor};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
-use trgail_proto::nets::{
-    gaussian_entropy, gaussian_log_prob, ObsNormalizer, INITIAL_COUNT, LN_2PI,
-};
+use trgail_nets::{gaussian_entropy, gaussian_log_prob, ObsNormalizer, LN_2PI};
+use trgail_proto::INITIAL_COUNT;
 
 #[test]
 fn gaussian_log_prob_and_entropy_match_the_closed_form() {

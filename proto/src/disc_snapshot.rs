@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::ValidationError;
 use crate::header::Header;
 use crate::message::{kind, Message};
-use crate::nets::ObsNormState;
+use crate::obs_norm::ObsNormState;
 use crate::validate::{check_dim, check_finite, check_len};
 use crate::{MAX_ACT_DIM, MAX_OBS_DIM};
 

@@ -7,10 +7,18 @@
 //! # Data flow
 //!
 //! ```text
-//! actor ──RolloutFragment──► trgail/<run>/rollout/<actor>  ──► learner, discriminator
-//! actor ──EpisodeSummary───► trgail/<run>/episodes/<actor> ──► learner (logs), recorder
-//! learner ─PolicySnapshot──► trgail/<run>/policy            ──► actors (InferencePolicy)
+//! actor ─────────RolloutFragment───────► trgail/<run>/rollout/<actor>   ──► learner, discriminator
+//! actor ─────────EpisodeSummary────────► trgail/<run>/episodes/<actor>  ──► learner (metrics)
+//! learner ───────PolicySnapshot────────► trgail/<run>/policy            ──► actors
+//! expert stream ─ExpertBatch───────────► trgail/<run>/expert            ──► discriminator
+//! discriminator ─DiscriminatorSnapshot─► trgail/<run>/disc              ──► learner (log D)
+//! discriminator ─DiscMetrics (JSON)────► trgail/<run>/metrics/discriminator ──► learner (metrics.csv)
+//! learner ───────update report (JSON)──► trgail/<run>/metrics/learner   ──► dashboards
+//! every role ────liveliness token──────► trgail/<run>/alive/<role>/<id>
 //! ```
+//!
+//! The recorder subscribes to `trgail/<run>/**` and writes every one of these to MCAP. The five
+//! binary messages implement [`Message`] (kind tags in [`kind`]); the metrics are JSON.
 //!
 //! A sender builds a message with a [`Header`] (`Header::new(run, sender, seq)`), encodes it
 //! with [`encode`], which validates it first, and publishes the bytes on a key from [`Keys`].
@@ -41,18 +49,22 @@
 //! # Failure
 //!
 //! Nothing here panics on any input. Bad input is a typed, matchable error: [`KeyError`],
-//! [`ValidationError`], [`EncodeError`], [`DecodeError`], and [`nets::NetError`] for weights.
+//! [`ValidationError`], [`EncodeError`], [`DecodeError`].
 //!
-//! # Networks
+//! # Plain data, no networks
 //!
-//! [`nets`] holds the candle definitions (policy, value, normalizer, the actors' fast
-//! [`nets::InferencePolicy`]) that a [`PolicySnapshot`]'s plain bytes load into.
+//! The messages carry a network's architecture ([`NetSpec`], whose
+//! [`NetSpec::policy_tensors`] is the weights' schema) and an observation normalizer's state
+//! ([`ObsNormState`]) as plain serde data; the weights themselves are opaque safetensors bytes.
+//! The `trgail-nets` crate loads them into networks. This crate has no candle, no zenoh and
+//! no file I/O.
 //!
 //! # Features
 //!
 //! `testing`: random constructors (`Header::random`, `FragmentDims::random`,
-//! `RolloutFragment::random`, `EpisodeSummary::random`, `PolicySnapshot::random`,
-//! `nets::random_policy_weights`) for tests in other crates.
+//! `RolloutFragment::random`, `EpisodeSummary::random`, `PolicySnapshot::random`, ...) for
+//! tests in other crates. Random snapshots hold opaque weight bytes; `trgail-nets` makes
+//! loadable ones.
 
 mod codec;
 mod disc_metrics;
@@ -64,10 +76,11 @@ mod fragment;
 mod header;
 mod keys;
 mod message;
-pub mod nets;
+mod obs_norm;
 #[cfg(any(test, feature = "testing"))]
 mod random;
 mod snapshot;
+mod spec;
 mod validate;
 
 pub use codec::{decode, decode_any, encode, peek_kind, MAGIC, MAX_BODY_BYTES, PREFIX_LEN};
@@ -83,4 +96,9 @@ pub use snapshot::PolicySnapshot;
 pub use expert::ExpertBatch;
 pub use disc_snapshot::DiscriminatorSnapshot;
 pub use disc_metrics::{DiscMetrics, DISC_METRICS_ROLE};
+pub use obs_norm::{ObsNormState, INITIAL_COUNT};
+pub use spec::{
+    mlp_dims, mlp_tensors, Activation, NetSpec, MAX_HIDDEN_LAYERS, MAX_HIDDEN_WIDTH, POLICY_PREFIX,
+    VALUE_PREFIX,
+};
 pub use validate::check_finite;

@@ -5,14 +5,15 @@ use serde::{Deserialize, Serialize};
 use crate::error::ValidationError;
 use crate::header::Header;
 use crate::message::{kind, Message};
-use crate::nets::{NetSpec, ObsNormState};
+use crate::obs_norm::ObsNormState;
+use crate::spec::NetSpec;
 
 /// One version of the policy: architecture, weights and observation-normalizer state.
 ///
 /// Key: `trgail/<run>/policy` ([`Keys::policy`](crate::Keys::policy)); kind
 /// [`kind::POLICY_SNAPSHOT`]; protocol version 1.
 ///
-/// The wire type holds plain data; [`InferencePolicy::from_snapshot`](crate::nets::InferencePolicy::from_snapshot)
+/// The wire type holds plain data; `trgail_nets::InferencePolicy::from_snapshot`
 /// turns it into a network, checking every tensor against `spec`. [`Message::validate`] checks
 /// the header, the spec's bounds, that `weights` is not empty and that `obs_norm` fits
 /// `spec.obs_dim` (finite mean and variance, variance >= 0, count > 0, clip > 0).
@@ -63,17 +64,18 @@ impl Message for PolicySnapshot {
 #[cfg(any(test, feature = "testing"))]
 impl PolicySnapshot {
     /// A valid snapshot of a small random architecture (obs_dim 1..=23, act_dim 1..=7, 0..=2
-    /// hidden layers of width 1..=8) with real, loadable, randomly initialised weights and a
-    /// random normalizer state.
+    /// hidden layers of width 1..=8) with a random normalizer state. The weights are opaque
+    /// random bytes (this crate has no networks): `trgail_nets::random_policy_snapshot` gives
+    /// loadable ones.
     pub fn random<R: rand::Rng + ?Sized>(rng: &mut R) -> Self {
         let layers = rng.random_range(0..=2);
         let spec = NetSpec {
             obs_dim: rng.random_range(1..=23),
             act_dim: rng.random_range(1..=7),
             hidden: (0..layers).map(|_| rng.random_range(1..=8)).collect(),
-            activation: crate::nets::Activation::Tanh,
+            activation: crate::spec::Activation::Tanh,
         };
-        let weights = crate::nets::random_policy_weights(&spec, rng);
+        let weights = (0..rng.random_range(1..200)).map(|_| rng.random()).collect();
         let d = spec.obs_dim as usize;
         let obs_norm = ObsNormState {
             count: rng.random_range(1e-4..1e6),

@@ -250,7 +250,7 @@ fn policy_snapshot_invariants_hold_on_the_wire() {
         }
     ));
     let mut wide = base;
-    wide.spec.hidden = vec![trgail_proto::nets::MAX_HIDDEN_WIDTH + 1];
+    wide.spec.hidden = vec![trgail_proto::MAX_HIDDEN_WIDTH + 1];
     assert!(matches!(
         refused(&wide),
         ValidationError::Dim {

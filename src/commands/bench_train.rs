@@ -25,7 +25,8 @@ use std::time::{Duration, Instant};
 use trgail_actor::rollout::{BatchPolicy, SnapshotPolicy};
 use trgail_actor::{env_seed, TaskModel, VecEnv, ACT_DIM, OBS_DIM};
 use trgail_learner::Ppo;
-use trgail_proto::nets::{InferencePolicy, NetSpec};
+use trgail_nets::InferencePolicy;
+use trgail_proto::NetSpec;
 use trgail_proto::Header;
 
 /// Runs both measurements and prints them.

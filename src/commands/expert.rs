@@ -6,7 +6,7 @@ use crate::cli::ExpertRecordArgs;
 use crate::demos;
 use trgail_actor::rollout::{BatchPolicy, SnapshotPolicy};
 use trgail_actor::{VecEnv, ACT_DIM, OBS_DIM};
-use trgail_proto::nets::InferencePolicy;
+use trgail_nets::InferencePolicy;
 use trgail_proto::{ExpertBatch, Header};
 
 /// One env's trajectory in progress.

@@ -16,7 +16,7 @@ use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 use trgail_actor::{TaskModel, ACT_DIM, OBS_DIM};
 use trgail_learner::{BcPlan, LearnerService, Ppo, RewardConfig, ServiceConfig};
-use trgail_proto::nets::NetSpec;
+use trgail_proto::NetSpec;
 use trgail_proto::{decode, PolicySnapshot};
 
 /// The learner's reward for `cfg`'s algorithm.

@@ -7,7 +7,7 @@
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use trgail_learner::Ppo;
-use trgail_proto::nets::InferencePolicy;
+use trgail_nets::InferencePolicy;
 use trgail_proto::{Header, RolloutFragment};
 
 pub const DIM: usize = 2;

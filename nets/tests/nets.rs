@@ -6,11 +6,11 @@ use candle_nn::VarMap;
 use proptest::prelude::*;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
-use trgail_proto::nets::{
-    gaussian_log_prob, random_policy_weights, tensors_to_bytes, varmap_to_bytes, InferencePolicy,
-    NetError, NetSpec, ObsNormState, PolicyNet,
+use trgail_nets::{
+    gaussian_log_prob, random_policy_snapshot, random_policy_weights, tensors_to_bytes,
+    varmap_to_bytes, InferencePolicy, NetError, PolicyNet,
 };
-use trgail_proto::{decode, encode, PolicySnapshot};
+use trgail_proto::{decode, encode, NetSpec, ObsNormState, PolicySnapshot};
 
 fn obs_batch(rng: &mut StdRng, n: usize, dim: usize) -> Vec<f32> {
     (0..n * dim).map(|_| rng.random_range(-6.0..6.0)).collect()
@@ -44,7 +44,7 @@ fn assert_close(a: &[f32], b: &[f32], tol: f32, what: &str) {
 fn fast_path_agrees_with_the_candle_network() {
     let mut rng = StdRng::seed_from_u64(11);
     for _ in 0..20 {
-        let snap = PolicySnapshot::random(&mut rng);
+        let snap = random_policy_snapshot(&mut rng);
         let p = InferencePolicy::from_snapshot(&snap).unwrap();
         assert_eq!(p.version(), snap.version);
         let (od, ad) = (snap.spec.obs_dim as usize, snap.spec.act_dim as usize);
@@ -99,7 +99,7 @@ fn samples_have_the_policy_mean_and_std() {
 #[test]
 fn snapshots_survive_the_wire_and_act_identically() {
     let mut rng = StdRng::seed_from_u64(5);
-    let snap = PolicySnapshot::random(&mut rng);
+    let snap = random_policy_snapshot(&mut rng);
     let back: PolicySnapshot = decode(&encode(&snap).unwrap()).unwrap();
     let (a, b) = (
         InferencePolicy::from_snapshot(&snap).unwrap(),
@@ -155,7 +155,7 @@ fn malformed_snapshots_are_typed_errors() {
         Err(NetError::Shape { .. } | NetError::UnexpectedTensor { .. })
     ));
     // An extra tensor.
-    let mut tensors: Vec<(String, Tensor)> = trgail_proto::nets::parse_f32_tensors(&good.weights)
+    let mut tensors: Vec<(String, Tensor)> = trgail_nets::parse_f32_tensors(&good.weights)
         .unwrap()
         .into_iter()
         .map(|(k, t)| (k, Tensor::from_vec(t.data, t.shape, &Device::Cpu).unwrap()))
@@ -230,7 +230,7 @@ proptest! {
         cut in any::<prop::sample::Index>(),
         truncate in any::<bool>(),
     ) {
-        let mut snap = PolicySnapshot::random(&mut StdRng::seed_from_u64(seed));
+        let mut snap = random_policy_snapshot(&mut StdRng::seed_from_u64(seed));
         for (at, value) in edits {
             let i = at.index(snap.weights.len());
             snap.weights[i] = value;

@@ -13,8 +13,8 @@ use std::collections::BTreeMap;
 use candle_core::backprop::GradStore;
 use candle_core::{Device, Tensor, Var};
 
-use super::error::NetError;
-use super::weights::F32Tensor;
+use crate::error::NetError;
+use crate::weights::F32Tensor;
 
 /// Adam β1.
 pub const BETA1: f64 = 0.9;

@@ -9,7 +9,7 @@ use candle_nn::VarMap;
 use rand::Rng;
 use rand_distr::StandardNormal;
 
-use super::error::NetError;
+use crate::error::NetError;
 
 /// Gain of hidden layers.
 pub const HIDDEN_GAIN: f64 = std::f64::consts::SQRT_2;
@@ -54,7 +54,7 @@ pub fn orthogonal<R: Rng + ?Sized>(rows: usize, cols: usize, gain: f64, rng: &mu
 }
 
 /// Writes orthogonal weights and zero biases into the MLP tensors `tensors` of `varmap`
-/// (`(name, shape)` pairs, as from [`NetSpec::policy_tensors`](super::NetSpec::policy_tensors)):
+/// (`(name, shape)` pairs, as from [`NetSpec::policy_tensors`](trgail_proto::NetSpec::policy_tensors)):
 /// `*.weight` of the layer named `head` gets `head_gain`, other weights [`HIDDEN_GAIN`];
 /// everything else (biases, `log_std`) is set to 0.
 pub fn init_mlp<R: Rng + ?Sized>(

@@ -3,7 +3,7 @@
 //! forward pass.
 //!
 //! ```sh
-//! RAYON_NUM_THREADS=1 cargo run --release -p trgail-proto --example bench_nets
+//! RAYON_NUM_THREADS=1 cargo run --release -p trgail-nets --example bench_nets
 //! ```
 
 use std::hint::black_box;
@@ -13,9 +13,8 @@ use candle_core::{DType, Device, Tensor, Var};
 use candle_nn::VarMap;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
-use trgail_proto::nets::{
-    tanh, varmap_to_bytes, InferencePolicy, NetSpec, ObsNormState, PolicyNet,
-};
+use trgail_nets::{tanh, varmap_to_bytes, InferencePolicy, PolicyNet};
+use trgail_proto::{NetSpec, ObsNormState};
 
 /// Median seconds per call of `f` over `reps` calls, in 9 rounds.
 fn time(reps: usize, mut f: impl FnMut()) -> f64 {

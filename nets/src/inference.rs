@@ -15,13 +15,12 @@ use candle_nn::VarBuilder;
 use rand::Rng;
 use rand_distr::StandardNormal;
 
-use super::error::NetError;
-use super::normalize::{ObsNormState, ObsNormalizer};
-use super::policy::{PolicyNet, LN_2PI};
-use super::spec::NetSpec;
-use super::tanh::tanh_in_place;
-use super::weights::{load_checked, to_candle, F32Tensor};
-use crate::snapshot::PolicySnapshot;
+use crate::error::NetError;
+use crate::normalize::ObsNormalizer;
+use crate::policy::{PolicyNet, LN_2PI};
+use trgail_proto::{NetSpec, ObsNormState, PolicySnapshot, POLICY_PREFIX};
+use crate::tanh::tanh_in_place;
+use crate::weights::{load_checked, to_candle, F32Tensor};
 
 /// A dense layer for the forward pass: `y = x · Wᵀ + b` (also the discriminator scorer's).
 #[derive(Debug, Clone)]
@@ -154,7 +153,7 @@ impl InferencePolicy {
         let net = PolicyNet::new(&vb, spec)
             .map_err(NetError::candle("building the policy from its weights"))?;
 
-        let p = super::policy::POLICY_PREFIX;
+        let p = POLICY_PREFIX;
         let get = |name: String| tensors.get(&name).ok_or(NetError::MissingTensor { name });
         let mut layers = Vec::with_capacity(spec.hidden.len() + 1);
         for i in 0..spec.hidden.len() {
@@ -328,7 +327,7 @@ mod tests {
             hidden: vec![64, 40],
             ..NetSpec::new(23, 7)
         };
-        let weights = super::super::random_policy_weights(&spec, &mut rng);
+        let weights = crate::random_policy_weights(&spec, &mut rng);
         let p =
             InferencePolicy::from_parts(3, &spec, &weights, &ObsNormState::new(23, 10.0)).unwrap();
         let obs: Vec<f32> = (0..5 * 23).map(|_| rng.random_range(-3.0..3.0)).collect();

@@ -7,6 +7,12 @@ use crate::error::ValidationError;
 use crate::fragment::{MAX_ACT_DIM, MAX_OBS_DIM};
 use crate::validate::check_dim;
 
+/// Path of the policy's tensors (`policy.l0.weight`, …): the prefix of
+/// [`NetSpec::policy_tensors`].
+pub const POLICY_PREFIX: &str = "policy";
+/// Path of the value network's tensors (`value.l0.weight`, …).
+pub const VALUE_PREFIX: &str = "value";
+
 /// Most hidden layers a [`NetSpec`] may have.
 pub const MAX_HIDDEN_LAYERS: usize = 8;
 /// Widest hidden layer a [`NetSpec`] may have.
@@ -17,7 +23,7 @@ pub const MAX_HIDDEN_WIDTH: u32 = 4096;
 #[serde(rename_all = "lowercase")]
 #[non_exhaustive]
 pub enum Activation {
-    /// `tanh`, computed by [`tanh`](super::tanh) (a rational approximation within 1e-6 of it).
+    /// `tanh` (the networks compute it with a rational approximation within 1e-6 of it).
     #[default]
     Tanh,
 }
@@ -76,30 +82,27 @@ impl NetSpec {
 
     /// `(in, out)` of every layer of an MLP with `out_dim` outputs, hidden layers first.
     pub fn layer_dims(&self, out_dim: usize) -> Vec<(usize, usize)> {
-        let mut dims = Vec::with_capacity(self.hidden.len() + 1);
-        let mut input = self.obs_dim as usize;
-        for &h in &self.hidden {
-            dims.push((input, h as usize));
-            input = h as usize;
-        }
-        dims.push((input, out_dim));
-        dims
+        mlp_dims(
+            self.obs_dim as usize,
+            self.hidden.iter().map(|&h| h as usize),
+            out_dim,
+        )
     }
 
-    /// Every tensor of the policy, `(name, shape)`, as [`PolicyNet`](super::PolicyNet) names
-    /// them: `policy.l{i}.weight [h_i, in]`, `policy.l{i}.bias [h_i]`,
+    /// Every tensor of the policy, `(name, shape)`, as the policy network (`trgail_nets::PolicyNet`)
+    /// names them: `policy.l{i}.weight [h_i, in]`, `policy.l{i}.bias [h_i]`,
     /// `policy.mean.weight [act, h_last]`, `policy.mean.bias [act]`, `policy.log_std [act]`.
     pub fn policy_tensors(&self) -> Vec<(String, Vec<usize>)> {
         let act = self.act_dim as usize;
-        let mut out = mlp_tensors(super::POLICY_PREFIX, "mean", &self.layer_dims(act));
-        out.push((format!("{}.log_std", super::POLICY_PREFIX), vec![act]));
+        let mut out = mlp_tensors(POLICY_PREFIX, "mean", &self.layer_dims(act));
+        out.push((format!("{}.log_std", POLICY_PREFIX), vec![act]));
         out
     }
 
     /// Every tensor of the value network, `(name, shape)`: `value.l{i}.*` and
     /// `value.out.weight [1, h_last]`, `value.out.bias [1]`.
     pub fn value_tensors(&self) -> Vec<(String, Vec<usize>)> {
-        mlp_tensors(super::VALUE_PREFIX, "out", &self.layer_dims(1))
+        mlp_tensors(VALUE_PREFIX, "out", &self.layer_dims(1))
     }
 
     /// Number of policy parameters.
@@ -111,8 +114,27 @@ impl NetSpec {
     }
 }
 
-/// `(name, shape)` of the weights and biases of the layers `dims`, the last one named `head`.
-fn mlp_tensors(prefix: &str, head: &str, dims: &[(usize, usize)]) -> Vec<(String, Vec<usize>)> {
+/// `(in, out)` of every layer of an MLP from `input` through the widths `hidden` to `output`,
+/// the head last.
+pub fn mlp_dims(
+    input: usize,
+    hidden: impl IntoIterator<Item = usize>,
+    output: usize,
+) -> Vec<(usize, usize)> {
+    let mut dims = Vec::new();
+    let mut from = input;
+    for h in hidden {
+        dims.push((from, h));
+        from = h;
+    }
+    dims.push((from, output));
+    dims
+}
+
+/// `(name, shape)` of the weights and biases of the layers `dims` (`(in, out)`, the last one the
+/// head) under `prefix`: `prefix.l{i}.weight [out, in]`, `prefix.l{i}.bias [out]`, then
+/// `prefix.head.weight`, `prefix.head.bias`. The schema of every MLP the project saves.
+pub fn mlp_tensors(prefix: &str, head: &str, dims: &[(usize, usize)]) -> Vec<(String, Vec<usize>)> {
     let mut out = Vec::with_capacity(2 * dims.len());
     for (i, &(input, output)) in dims.iter().enumerate() {
         let name = if i + 1 == dims.len() {

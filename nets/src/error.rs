@@ -2,14 +2,14 @@
 
 use thiserror::Error;
 
-use crate::error::ValidationError;
+use trgail_proto::ValidationError;
 
 /// Weights or a network call were refused. Never a panic: a snapshot with missing, extra or
 /// misshapen tensors, or of another architecture, gives one of these.
 #[derive(Debug, Error)]
 #[non_exhaustive]
 pub enum NetError {
-    /// The [`NetSpec`](super::NetSpec) is out of bounds.
+    /// The [`NetSpec`](trgail_proto::NetSpec) is out of bounds.
     #[error("invalid network spec: {0}")]
     Spec(#[source] ValidationError),
     /// The observation-normalizer state does not fit the spec or is invalid.

@@ -13,16 +13,15 @@
 //! and the same action scaling ([`disc_action`]), so only the order of the dot products' sums
 //! differs (a few ulps).
 //!
-//! [`tanh`]: super::tanh()
-//! [`tanh_f32`]: super::tanh_f32
+//! [`tanh`]: crate::tanh()
+//! [`tanh_f32`]: crate::tanh_f32
 
-use super::error::NetError;
-use super::inference::Dense;
-use super::normalize::ObsNormalizer;
-use super::tanh::tanh_in_place;
-use super::weights::load_checked;
-use crate::disc_snapshot::DiscriminatorSnapshot;
-use crate::message::Message;
+use crate::error::NetError;
+use crate::inference::Dense;
+use crate::normalize::ObsNormalizer;
+use crate::tanh::tanh_in_place;
+use crate::weights::load_checked;
+use trgail_proto::{mlp_dims, mlp_tensors, DiscriminatorSnapshot, Message};
 
 /// Path of the discriminator's tensors (`disc.l0.weight`, …).
 pub const DISC_PREFIX: &str = "disc";
@@ -34,16 +33,13 @@ pub const DISC_HEAD: &str = "logit";
 /// `disc.l{i}.bias [h_i]`, `disc.logit.weight [1, h_last]`, `disc.logit.bias [1]`. This is
 /// the schema snapshots and checkpoints are checked against.
 pub fn disc_tensors(in_dim: usize, hidden: &[usize]) -> Vec<(String, Vec<usize>)> {
-    let mut out = Vec::with_capacity(2 * hidden.len() + 2);
-    let mut input = in_dim;
-    for (i, &h) in hidden.iter().enumerate() {
-        out.push((format!("{DISC_PREFIX}.l{i}.weight"), vec![h, input]));
-        out.push((format!("{DISC_PREFIX}.l{i}.bias"), vec![h]));
-        input = h;
-    }
-    out.push((format!("{DISC_PREFIX}.{DISC_HEAD}.weight"), vec![1, input]));
-    out.push((format!("{DISC_PREFIX}.{DISC_HEAD}.bias"), vec![1]));
-    out
+    mlp_tensors(DISC_PREFIX, DISC_HEAD, &disc_layer_dims(in_dim, hidden))
+}
+
+/// `(in, out)` of every layer of a discriminator with input width `in_dim` and hidden widths
+/// `hidden`, the one-logit head last.
+pub fn disc_layer_dims(in_dim: usize, hidden: &[usize]) -> Vec<(usize, usize)> {
+    mlp_dims(in_dim, hidden.iter().copied(), 1)
 }
 
 /// An action component as the discriminator sees it: clipped to the control range `[lo, hi]`
@@ -212,8 +208,8 @@ impl DiscScorer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::header::Header;
-    use crate::nets::{tanh_f32, tensors_to_bytes, ObsNormState};
+    use trgail_proto::{Header, ObsNormState};
+    use crate::{tanh_f32, tensors_to_bytes};
     use candle_core::{Device, Tensor};
 
     /// A snapshot of obs 1, act 1, hidden `hidden`, with the given tensors.

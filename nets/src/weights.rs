@@ -7,7 +7,7 @@ use candle_core::{Device, Tensor};
 use candle_nn::VarMap;
 use safetensors::{Dtype, SafeTensors};
 
-use super::error::NetError;
+use crate::error::NetError;
 
 /// One parsed tensor: shape and row-major f32 data.
 #[derive(Debug, Clone, PartialEq)]
@@ -78,7 +78,7 @@ pub fn parse_f32_tensors(bytes: &[u8]) -> Result<BTreeMap<String, F32Tensor>, Ne
 }
 
 /// Parses `bytes` and checks them against `expected` (`(name, shape)`, as from
-/// [`NetSpec::policy_tensors`](super::NetSpec::policy_tensors)): every expected tensor present
+/// [`NetSpec::policy_tensors`](trgail_proto::NetSpec::policy_tensors)): every expected tensor present
 /// with that shape, nothing else, every value finite. Returns the tensors by name.
 pub fn load_checked(
     bytes: &[u8],

@@ -1,6 +1,6 @@
 //! The policy (Gaussian MLP with a state-independent log-std) and value networks, built from a
 //! `VarBuilder` path: the path is the checkpoint schema (see
-//! [`NetSpec::policy_tensors`](super::NetSpec::policy_tensors)).
+//! [`NetSpec::policy_tensors`](trgail_proto::NetSpec::policy_tensors)).
 //!
 //! ```text
 //! policy: obs_norm [B, obs] ─ l0 ─ tanh ─ l1 ─ tanh ─ mean ─► mean [B, act];  log_std [act]
@@ -11,74 +11,13 @@ use candle_core::{DType, Device, Tensor};
 use candle_nn::{VarBuilder, VarMap};
 use rand::Rng;
 
-use super::error::NetError;
-use super::init::{init_mlp, POLICY_HEAD_GAIN, VALUE_HEAD_GAIN};
-use super::linear::linear;
-use super::spec::NetSpec;
-use super::tanh::tanh;
-
-/// Path of the policy's tensors.
-pub const POLICY_PREFIX: &str = "policy";
-/// Path of the value network's tensors.
-pub const VALUE_PREFIX: &str = "value";
+use crate::error::NetError;
+use crate::init::{init_mlp, POLICY_HEAD_GAIN, VALUE_HEAD_GAIN};
+use crate::layers::Mlp;
+use trgail_proto::{NetSpec, POLICY_PREFIX, VALUE_PREFIX};
 
 /// ln(2π).
 pub const LN_2PI: f64 = 1.837_877_066_409_345_5;
-
-/// A dense layer `y = x · Wᵀ + b`: `weight` [out, in], `bias` [out].
-#[derive(Debug, Clone)]
-struct Linear {
-    weight: Tensor,
-    bias: Tensor,
-}
-
-impl Linear {
-    /// x: [B, in] → [B, out], through [`linear`] (one op with a lean backward).
-    fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
-        linear(x, &self.weight, &self.bias)
-    }
-}
-
-/// An MLP: hidden layers `l0, l1, …` with tanh, then a linear head.
-#[derive(Debug, Clone)]
-struct Mlp {
-    hidden: Vec<Linear>,
-    head: Linear,
-}
-
-impl Mlp {
-    /// Layers of `dims` (`(in, out)`, the last one the head) under `vb`.
-    fn new(vb: &VarBuilder, dims: &[(usize, usize)], head: &str) -> candle_core::Result<Self> {
-        let linear = |name: &str, (input, output): (usize, usize)| -> candle_core::Result<Linear> {
-            let vb = vb.pp(name);
-            Ok(Linear {
-                weight: vb.get((output, input), "weight")?,
-                bias: vb.get(output, "bias")?,
-            })
-        };
-        let (&last, rest) = dims
-            .split_last()
-            .ok_or_else(|| candle_core::Error::Msg("an MLP needs a head".into()))?;
-        let hidden = rest
-            .iter()
-            .enumerate()
-            .map(|(i, &d)| linear(&format!("l{i}"), d))
-            .collect::<candle_core::Result<_>>()?;
-        Ok(Self {
-            hidden,
-            head: linear(head, last)?,
-        })
-    }
-
-    /// x: [B, in] → [B, out].
-    fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
-        let mut h = x.clone();
-        for layer in &self.hidden {
-            h = tanh(&layer.forward(&h)?)?;
-        }
-        self.head.forward(&h)
-    }
-}
 
 /// The Gaussian policy: `a ~ N(mean(obs_norm), diag(exp(log_std))²)`.
 #[derive(Debug, Clone)]
