@@ -5,7 +5,8 @@
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use trgail_learner::{BcConfig, IlSchedule, PpoConfig, Psi, RewardKind};
+use trgail_discriminator::DiscSettings;
+use trgail_learner::{BcConfig, PpoConfig, RewardConfig, RewardKind, RewardSettings};
 
 /// The algorithm to train: TRGAIL and the paper's baselines, from one runtime.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
@@ -80,70 +81,6 @@ impl std::str::FromStr for Algo {
     }
 }
 
-/// The imitation reward and how it is mixed with the task reward.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct ImitationConfig {
-    /// Weight of the task reward (forced to 0 by `algo = "gail"`).
-    pub w_task: f64,
-    /// Weight of the imitation reward ψ(D) (forced to 0 by `ppo` and `bc+ppo`). The default,
-    /// 0.1, makes one step of task achievement worth the largest imitation penalty (ψ clipped
-    /// at −10): before the first success the reward is all imitation (and PPO's reward
-    /// scaling removes its scale), after it the task decides. With the paper's 1 : 1, log D
-    /// (−2 to −6 per step once D wins) drowned the 0/1 task reward on Striker (see the
-    /// README's results).
-    pub w_il: f64,
-    /// ψ: `log-d` (the paper's), `neg-log-1m-d` or `logit`.
-    pub psi: Psi,
-    /// ψ is clipped to `[clip[0], clip[1]]`.
-    pub clip: [f64; 2],
-    /// How `w_il` changes: `constant`, `linear:END` or `adaptive`.
-    pub schedule: IlSchedule,
-}
-
-impl Default for ImitationConfig {
-    fn default() -> Self {
-        ImitationConfig { w_task: 1.0, w_il: 0.1, psi: Psi::LogD, clip: [-10.0, 10.0], schedule: IlSchedule::Constant }
-    }
-}
-
-/// The discriminator service's settings.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct DiscSettings {
-    /// Adam learning rate.
-    pub lr: f64,
-    /// Rows per training step (half expert, half agent).
-    pub batch: usize,
-    /// Hidden layer widths.
-    pub hidden: Vec<usize>,
-    /// Weight of the gradient penalty on expert rows (0 = off).
-    pub grad_penalty: f64,
-    /// Weight of the entropy bonus (0 = off).
-    pub entropy_bonus: f64,
-    /// Most recent agent transitions kept for training.
-    pub agent_replay: usize,
-    /// One training step per this many new agent transitions.
-    pub samples_per_step: usize,
-    /// Publish a snapshot every this many training steps.
-    pub publish_every: u64,
-}
-
-impl Default for DiscSettings {
-    fn default() -> Self {
-        DiscSettings {
-            lr: 3e-4,
-            batch: 512,
-            hidden: vec![64, 64],
-            grad_penalty: 0.0,
-            entropy_bonus: 0.0,
-            agent_replay: 50_000,
-            samples_per_step: 512,
-            publish_every: 2,
-        }
-    }
-}
-
 /// A training run's settings. Every field has a default; a TOML file may set any subset.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -184,9 +121,10 @@ pub struct TrainConfig {
     pub seed: u64,
     /// Record all traffic of the run to `D/log.mcap` (for replay and re-scoring).
     pub record: bool,
-    /// Reward composition (trgail, gail).
-    pub imitation: ImitationConfig,
-    /// Discriminator (trgail, gail).
+    /// Reward composition (trgail, gail; ppo reads `w_task`), the learner's
+    /// [`RewardSettings`].
+    pub imitation: RewardSettings,
+    /// Discriminator (trgail, gail): the discriminator service's [`DiscSettings`].
     pub disc: DiscSettings,
     /// Behaviour cloning (bc, bc+ppo).
     pub bc: BcConfig,
@@ -214,7 +152,7 @@ impl Default for TrainConfig {
             eval_episodes: 100,
             seed: 0,
             record: true,
-            imitation: ImitationConfig::default(),
+            imitation: RewardSettings::default(),
             disc: DiscSettings::default(),
             bc: BcConfig::default(),
             ppo: PpoConfig::default(),
@@ -287,17 +225,9 @@ impl TrainConfig {
         if self.algo.uses_demos() && self.trajectories == 0 {
             anyhow::bail!("trajectories must be at least 1 for {}", self.algo);
         }
-        let im = &self.imitation;
-        if !(im.w_task.is_finite() && im.w_il.is_finite() && im.w_task >= 0.0 && im.w_il >= 0.0) {
-            anyhow::bail!("imitation.w_task and imitation.w_il must be finite and ≥ 0");
-        }
-        if !(im.clip[0].is_finite() && im.clip[1].is_finite() && im.clip[0] < im.clip[1]) {
-            anyhow::bail!("imitation.clip must be two finite numbers, low < high");
-        }
-        let d = &self.disc;
-        if d.batch < 2 || d.samples_per_step == 0 || d.publish_every == 0 || !(d.lr > 0.0 && d.lr.is_finite()) {
-            anyhow::bail!("disc: batch ≥ 2, samples_per_step ≥ 1, publish_every ≥ 1 and lr > 0");
-        }
+        self.imitation.validate()?;
+        self.disc.validate()?;
+        self.ppo.validate()?;
         Ok(())
     }
 
@@ -311,6 +241,13 @@ impl TrainConfig {
             Algo::Ppo | Algo::BcPpo => (im.w_task, 0.0),
             Algo::Bc => (0.0, 0.0),
         }
+    }
+
+    /// The learner's reward for this run's algorithm: `reward` as `r_task`, the
+    /// [`Self::weights`] and the `[imitation]` section's ψ, clip and schedule.
+    pub fn reward_config(&self) -> RewardConfig {
+        let (w_task, w_il) = self.weights();
+        RewardConfig::new(self.reward, &self.imitation, w_task, w_il)
     }
 }
 

@@ -39,7 +39,8 @@ use crate::error::DiscError;
 use crate::trainer::{DiscConfig, Discriminator};
 
 /// Format tag of `meta.json`; a checkpoint of another format is refused.
-pub const CHECKPOINT_FORMAT: &str = "trgail-discriminator-checkpoint/1";
+/// Format 2 nests the hyper-parameters under `config.settings` (a `DiscSettings`).
+pub const CHECKPOINT_FORMAT: &str = "trgail-discriminator-checkpoint/2";
 /// The network's file in a checkpoint directory.
 pub const CHECKPOINT_WEIGHTS: &str = "disc.safetensors";
 /// The optimizer's file.
@@ -121,7 +122,7 @@ impl Discriminator {
         let mut d = Discriminator::new(meta.config).map_err(|e| corrupt(e.to_string()))?;
 
         let in_dim = d.net().obs_dim() + d.net().act_dim();
-        let expected = disc_tensors(in_dim, &d.config().hidden);
+        let expected = disc_tensors(in_dim, &d.config().settings.hidden);
         read_vars(&mut d.varmap, &dir.join(CHECKPOINT_WEIGHTS), &expected)?;
         let moments = read_tensors(&dir.join(CHECKPOINT_OPTIMIZER), &d.adam.moment_names())?;
         // Also re-reads the variables just restored.

@@ -26,7 +26,9 @@
 //! - [`DiscService`]: the transport-agnostic loop ([`DiscIo`]) that feeds fragments and expert
 //!   batches in, trains on a schedule, publishes snapshots and reports
 //!   [`DiscMetrics`](trgail_proto::DiscMetrics).
-//! - [`DiscConfig`]: hyper-parameters. [`DiscError`]: every failure (never a panic).
+//! - [`DiscSettings`]: every hyper-parameter and the training schedule (a run config's
+//!   `[disc]`), inside [`DiscConfig`] with the task's dimensions and the seed.
+//!   [`DiscError`]: every failure (never a panic).
 //!
 //! The crate knows nothing about PPO: the learner scores transitions with proto's
 //! [`DiscScorer`](trgail_nets::DiscScorer) (the same function as
@@ -38,6 +40,7 @@ mod checkpoint;
 mod error;
 mod net;
 mod service;
+mod settings;
 mod trainer;
 
 pub use buffer::Transitions;
@@ -49,4 +52,5 @@ pub use net::DiscriminatorNet;
 pub use service::{
     DiscIncoming, DiscIo, DiscService, DiscServiceConfig, DiscSummary, MAX_BACKLOG_FRAGMENTS,
 };
+pub use settings::DiscSettings;
 pub use trainer::{DiscConfig, Discriminator, Metrics, DISC_ADAM_EPS};

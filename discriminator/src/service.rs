@@ -29,6 +29,7 @@ use serde::Serialize;
 use trgail_proto::{DiscMetrics, DiscriminatorSnapshot, ExpertBatch, Header, RolloutFragment};
 
 use crate::error::DiscError;
+use crate::settings::DiscSettings;
 use crate::trainer::{Discriminator, Metrics};
 
 /// Training-step credit is capped at this many fragments' worth, so agent data that arrives
@@ -68,7 +69,8 @@ pub trait DiscIo {
     fn report(&mut self, m: &DiscMetrics);
 }
 
-/// Settings of the loop (the discriminator's own settings live in `DiscConfig`).
+/// Settings of the loop: the schedule from the run's [`DiscSettings`] and the wiring
+/// (checkpoint directory, timeouts) from the role that runs it.
 #[derive(Debug, Clone)]
 pub struct DiscServiceConfig {
     /// Task name; expert batches of another task are rejected (counted, logged once per
@@ -89,17 +91,17 @@ pub struct DiscServiceConfig {
 }
 
 impl DiscServiceConfig {
-    /// The defaults for `task`: 128 samples per step, a snapshot every 8 steps, a checkpoint
-    /// every 10 snapshots (when a directory is set), no directory, 60 s idle timeout, no step
-    /// limit.
-    pub fn new(task: impl Into<String>) -> Self {
+    /// The loop for `task` on the schedule of `settings` (`samples_per_step`,
+    /// `publish_every`), with no checkpoints and no step limit, stopping after `idle_timeout`
+    /// without input.
+    pub fn new(task: impl Into<String>, settings: &DiscSettings, idle_timeout: Duration) -> Self {
         Self {
             task: task.into(),
-            samples_per_step: 128,
-            publish_every: 8,
-            checkpoint_every: 10,
+            samples_per_step: settings.samples_per_step,
+            publish_every: settings.publish_every,
+            checkpoint_every: 0,
             checkpoint_dir: None,
-            idle_timeout: Duration::from_secs(60),
+            idle_timeout,
             max_steps: None,
         }
     }
@@ -493,10 +495,8 @@ mod tests {
             obs_dim: OBS as usize,
             act_low: vec![-1.0; ACT as usize],
             act_high: vec![1.0; ACT as usize],
-            batch: 16,
-            hidden: vec![8],
             seed: 1,
-            ..DiscConfig::default()
+            settings: DiscSettings { batch: 16, hidden: vec![8], ..DiscSettings::default() },
         })
         .unwrap()
     }
@@ -505,8 +505,8 @@ mod tests {
         DiscServiceConfig {
             samples_per_step: 16,
             publish_every: 2,
-            idle_timeout: Duration::from_millis(20),
-            ..DiscServiceConfig::new("pusher")
+            checkpoint_every: 10,
+            ..DiscServiceConfig::new("pusher", &DiscSettings::default(), Duration::from_millis(20))
         }
     }
 

@@ -5,16 +5,18 @@ use candle_nn::VarMap;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use trgail_nets::{varmap_to_bytes, Adam, ObsNormalizer, DEFAULT_OBS_CLIP};
-use trgail_proto::{MAX_HIDDEN_LAYERS, MAX_HIDDEN_WIDTH};
+use trgail_nets::{varmap_to_bytes, Adam, ObsNormalizer};
 use trgail_proto::{DiscriminatorSnapshot, Header, MAX_ACT_DIM, MAX_OBS_DIM};
 
 use crate::buffer::Transitions;
 use crate::error::DiscError;
 use crate::net::DiscriminatorNet;
+use crate::settings::DiscSettings;
 
-/// Hyper-parameters of the discriminator.
+/// A discriminator's whole configuration: the task's dimensions and control range, the
+/// seed, and the run's [`DiscSettings`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct DiscConfig {
     /// Observation width (23 for the arm task).
     pub obs_dim: usize,
@@ -23,58 +25,33 @@ pub struct DiscConfig {
     pub act_low: Vec<f32>,
     /// Upper action bound per dimension.
     pub act_high: Vec<f32>,
-    /// Adam learning rate (constant).
-    pub lr: f64,
-    /// The global gradient norm is clipped to this before each Adam step (> 0).
-    #[serde(default = "default_max_grad_norm")]
-    pub max_grad_norm: f64,
-    /// Rows per training step: half expert, half agent.
-    pub batch: usize,
-    /// Hidden widths.
-    pub hidden: Vec<usize>,
-    /// Weight of the zero-centred gradient penalty `E‖∂logit/∂x‖²` on expert rows (0 = off).
-    pub grad_penalty: f64,
-    /// Weight of the Bernoulli entropy of D, subtracted from the loss (0 = off).
-    pub entropy_bonus: f64,
-    /// Most recent agent transitions kept.
-    pub agent_replay: usize,
-    /// Observation clip after normalization.
-    pub obs_clip: f32,
     /// Seed of initialisation and batch sampling.
     pub seed: u64,
+    /// Hyper-parameters and schedule.
+    pub settings: DiscSettings,
 }
 
 /// Adam ε of the discriminator (torch's and candle's default).
 pub const DISC_ADAM_EPS: f64 = 1e-8;
 
-/// [`DiscConfig::max_grad_norm`]'s default.
-fn default_max_grad_norm() -> f64 {
-    10.0
-}
-
 impl Default for DiscConfig {
+    /// The arm tasks' dimensions (obs 23, act 7) with a ±1 control range, seed 0 and the
+    /// default settings.
     fn default() -> Self {
         Self {
             obs_dim: 23,
             act_low: vec![-1.0; 7],
             act_high: vec![1.0; 7],
-            lr: 3e-4,
-            max_grad_norm: default_max_grad_norm(),
-            batch: 256,
-            hidden: vec![64, 64],
-            grad_penalty: 0.0,
-            entropy_bonus: 0.0,
-            agent_replay: 100_000,
-            obs_clip: DEFAULT_OBS_CLIP,
             seed: 0,
+            settings: DiscSettings::default(),
         }
     }
 }
 
 impl DiscConfig {
     /// Checks every field: widths within the wire protocol's bounds (so every snapshot
-    /// validates), a finite action range with `act_low <= act_high`, `batch >= 2`, positive
-    /// finite `lr`, `max_grad_norm` and `obs_clip`, non-negative finite regularizer weights.
+    /// validates), a finite action range with `act_low <= act_high`, and the settings
+    /// ([`DiscSettings::validate`]).
     pub fn validate(&self) -> Result<(), DiscError> {
         let bad = |what: String| Err(DiscError::Config(what));
         let act_dim = self.act_low.len();
@@ -95,38 +72,7 @@ impl DiscConfig {
         if !range_ok {
             return bad("act_low and act_high must be finite with act_low <= act_high".into());
         }
-        let widths_ok = self.hidden.len() <= MAX_HIDDEN_LAYERS
-            && self
-                .hidden
-                .iter()
-                .all(|h| (1..=MAX_HIDDEN_WIDTH as usize).contains(h));
-        if self.hidden.is_empty() || !widths_ok {
-            return bad(format!(
-                "hidden {:?} (1..={MAX_HIDDEN_LAYERS} layers of 1..={MAX_HIDDEN_WIDTH})",
-                self.hidden
-            ));
-        }
-        let positive = |x: f64| x.is_finite() && x > 0.0;
-        let weight = |x: f64| x.is_finite() && x >= 0.0;
-        if self.batch < 2
-            || !positive(self.lr)
-            || !positive(self.max_grad_norm)
-            || !positive(f64::from(self.obs_clip))
-            || !weight(self.grad_penalty)
-            || !weight(self.entropy_bonus)
-        {
-            return bad(format!(
-                "batch {} (>= 2), lr {}, max_grad_norm {}, obs_clip {} (> 0), \
-                 grad_penalty {}, entropy_bonus {} (>= 0)",
-                self.batch,
-                self.lr,
-                self.max_grad_norm,
-                self.obs_clip,
-                self.grad_penalty,
-                self.entropy_bonus
-            ));
-        }
-        Ok(())
+        self.settings.validate()
     }
 }
 
@@ -183,7 +129,7 @@ impl Discriminator {
             cfg.obs_dim,
             cfg.act_low.clone(),
             cfg.act_high.clone(),
-            &cfg.hidden,
+            &cfg.settings.hidden,
             &mut rng,
         )?;
         let vars: Vec<_> = {
@@ -193,9 +139,9 @@ impl Discriminator {
         let adam = Adam::new(vars, DISC_ADAM_EPS)?;
         let act_dim = net.act_dim();
         Ok(Self {
-            obs_norm: ObsNormalizer::new(cfg.obs_dim, cfg.obs_clip),
+            obs_norm: ObsNormalizer::new(cfg.obs_dim, cfg.settings.obs_clip),
             expert: Transitions::new(cfg.obs_dim, act_dim, None),
-            agent: Transitions::new(cfg.obs_dim, act_dim, Some(cfg.agent_replay)),
+            agent: Transitions::new(cfg.obs_dim, act_dim, Some(cfg.settings.agent_replay)),
             varmap,
             net,
             adam,
@@ -273,7 +219,7 @@ impl Discriminator {
         if self.agent.is_empty() {
             return Err(DiscError::Empty("agent"));
         }
-        let half = self.cfg.batch / 2;
+        let half = self.cfg.settings.batch / 2;
         let (mut obs, mut act) = (Vec::new(), Vec::new());
         self.expert
             .sample_into(half, &mut self.rng, &mut obs, &mut act);
@@ -284,7 +230,7 @@ impl Discriminator {
         let labels: Vec<f32> = (0..n).map(|i| if i < half { 1.0 } else { 0.0 }).collect();
         let y = Tensor::from_vec(labels, n, &Device::Cpu)?;
 
-        let (logits, input_grad) = if self.cfg.grad_penalty > 0.0 {
+        let (logits, input_grad) = if self.cfg.settings.grad_penalty > 0.0 {
             let (l, g) = self.net.forward_with_input_grad(&x)?;
             (l, Some(g))
         } else {
@@ -293,19 +239,19 @@ impl Discriminator {
         // BCE with logits: softplus(l) − y·l.
         let bce = (softplus(&logits)? - (&logits * &y)?)?.mean_all()?;
         let mut loss = bce;
-        if self.cfg.entropy_bonus > 0.0 {
+        if self.cfg.settings.entropy_bonus > 0.0 {
             // Bernoulli entropy of σ(l): softplus(l) − l·σ(l).
             let p = candle_nn::ops::sigmoid(&logits)?;
             let ent = (softplus(&logits)? - (&logits * &p)?)?.mean_all()?;
-            loss = (loss - (ent * self.cfg.entropy_bonus)?)?;
+            loss = (loss - (ent * self.cfg.settings.entropy_bonus)?)?;
         }
         if let Some(g) = input_grad {
             let gp = g.narrow(0, 0, half)?.sqr()?.sum(1)?.mean_all()?;
-            loss = (loss + (gp * self.cfg.grad_penalty)?)?;
+            loss = (loss + (gp * self.cfg.settings.grad_penalty)?)?;
         }
         let grads = loss.backward()?;
         self.adam
-            .step(&grads, self.cfg.lr, self.cfg.max_grad_norm)?;
+            .step(&grads, self.cfg.settings.lr, self.cfg.settings.max_grad_norm)?;
         self.version += 1;
 
         let l: Vec<f32> = logits.to_vec1()?;
@@ -359,6 +305,7 @@ impl Discriminator {
             act_dim: narrow("act_dim", self.net.act_dim())?,
             hidden: self
                 .cfg
+                .settings
                 .hidden
                 .iter()
                 .map(|&h| narrow("hidden width", h))

@@ -12,7 +12,7 @@ use std::time::Instant;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr_free::gaussian;
-use trgail_discriminator::{DiscConfig, Discriminator};
+use trgail_discriminator::{DiscConfig, DiscSettings, Discriminator};
 
 const OBS: usize = 23;
 const ACT: usize = 7;
@@ -82,9 +82,10 @@ fn separates_expert_from_random_actions_on_held_out_data() {
     let start = Instant::now();
     let expert = Expert::new();
     let mut rng = ChaCha8Rng::seed_from_u64(1);
+    // batch 256 and a 100k replay: the settings this test was calibrated with.
     let mut d = Discriminator::new(DiscConfig {
         seed: 3,
-        lr: 2e-3,
+        settings: DiscSettings { lr: 2e-3, batch: 256, agent_replay: 100_000, ..DiscSettings::default() },
         ..DiscConfig::default()
     })
     .expect("default config is valid");
@@ -126,9 +127,13 @@ fn separates_expert_from_random_actions_on_held_out_data() {
 #[test]
 fn options_and_errors() {
     let mut d = Discriminator::new(DiscConfig {
-        grad_penalty: 1.0,
-        entropy_bonus: 1e-3,
-        agent_replay: 10,
+        settings: DiscSettings {
+            grad_penalty: 1.0,
+            entropy_bonus: 1e-3,
+            agent_replay: 10,
+            batch: 256,
+            ..DiscSettings::default()
+        },
         ..DiscConfig::default()
     })
     .expect("valid config");
@@ -146,7 +151,7 @@ fn options_and_errors() {
     let l1 = d.logits(&o[..OBS], &[1.0; ACT]).expect("fits");
     assert_eq!(l5, l1);
     assert!(Discriminator::new(DiscConfig {
-        batch: 0,
+        settings: DiscSettings { batch: 0, ..DiscSettings::default() },
         ..DiscConfig::default()
     })
     .is_err());

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use trgail_discriminator::{
-    DiscConfig, DiscError, Discriminator, CHECKPOINT_META, CHECKPOINT_OPTIMIZER, CHECKPOINT_WEIGHTS,
+    DiscConfig, DiscError, DiscSettings, Discriminator, CHECKPOINT_META, CHECKPOINT_OPTIMIZER, CHECKPOINT_WEIGHTS,
 };
 use trgail_nets::{CheckpointError, DiscScorer, NetError};
 use trgail_proto::{decode, encode, DiscriminatorSnapshot, Header};
@@ -29,13 +29,23 @@ fn rows(rng: &mut ChaCha8Rng, n: usize, shift: f32) -> (Vec<f32>, Vec<f32>) {
 fn config() -> DiscConfig {
     DiscConfig {
         seed: 11,
-        lr: 1e-3,
-        batch: 64,
-        grad_penalty: 0.1,
-        entropy_bonus: 1e-3,
-        agent_replay: 300,
+        settings: DiscSettings {
+            lr: 1e-3,
+            batch: 64,
+            grad_penalty: 0.1,
+            entropy_bonus: 1e-3,
+            agent_replay: 300,
+            ..DiscSettings::default()
+        },
         ..DiscConfig::default()
     }
+}
+
+/// [`config`] with its settings changed by `f`.
+fn with(f: impl FnOnce(&mut DiscSettings)) -> DiscConfig {
+    let mut c = config();
+    f(&mut c.settings);
+    c
 }
 
 /// A discriminator after `steps` training steps on fixed data, and that data.
@@ -178,10 +188,7 @@ fn missing_corrupt_and_mismatched_checkpoints_are_clear_errors() {
         Discriminator::load_checkpoint(&dir),
         Err(DiscError::Checkpoint(CheckpointError::Weights { path, source: NetError::Safetensors(_) })) if path == weights
     ));
-    let other = Discriminator::new(DiscConfig {
-        hidden: vec![32],
-        ..config()
-    })
+    let other = Discriminator::new(with(|s| s.hidden = vec![32]))
     .unwrap();
     let other_dir = temp_dir("other");
     other.save_checkpoint(&other_dir).unwrap();
@@ -222,8 +229,8 @@ fn missing_corrupt_and_mismatched_checkpoints_are_clear_errors() {
     ));
     for (from, to) in [
         (
+            "trgail-discriminator-checkpoint/2",
             "trgail-discriminator-checkpoint/1",
-            "trgail-discriminator-checkpoint/0",
         ),
         ("\"batch\": 64", "\"batch\": 1"),
         ("\"word_pos\": \"", "\"word_pos\": \"x"),
@@ -257,32 +264,17 @@ fn bad_input_is_refused_before_anything_changes() {
     ));
     assert_eq!((d.expert_len(), d.obs_norm()), (0, &before));
     for bad in [
-        DiscConfig {
-            max_grad_norm: 0.0,
-            ..config()
-        },
-        DiscConfig {
-            max_grad_norm: f64::NAN,
-            ..config()
-        },
-        DiscConfig {
-            hidden: vec![],
-            ..config()
-        },
-        DiscConfig {
-            hidden: vec![8; 9],
-            ..config()
-        },
+        with(|s| s.max_grad_norm = 0.0),
+        with(|s| s.max_grad_norm = f64::NAN),
+        with(|s| s.hidden = vec![]),
+        with(|s| s.hidden = vec![8; 9]),
         DiscConfig {
             act_high: vec![f32::INFINITY; ACT],
             ..config()
         },
-        DiscConfig {
-            lr: f64::INFINITY,
-            ..config()
-        },
+        with(|s| s.lr = f64::INFINITY),
     ] {
         assert!(matches!(Discriminator::new(bad), Err(DiscError::Config(_))));
     }
-    assert_eq!(DiscConfig::default().max_grad_norm, 10.0);
+    assert_eq!(DiscSettings::default().max_grad_norm, 10.0);
 }

@@ -30,10 +30,10 @@ mod checkpoint;
 mod config;
 mod error;
 mod gae;
-mod imitation;
 mod loss;
 mod ppo;
 mod reward;
+mod reward_composer;
 mod reward_scale;
 mod service;
 
@@ -43,12 +43,14 @@ pub use checkpoint::{CHECKPOINT_FORMAT, META_FILE, OPTIMIZER_FILE, POLICY_FILE, 
 pub use config::PpoConfig;
 pub use error::LearnerError;
 pub use gae::{gae, Advantages, Block};
-pub use imitation::{RewardComposer, RewardConfig, RewardStats, SUCCESS_WINDOW};
+pub use reward_composer::{
+    RewardComposer, RewardConfig, RewardSettings, RewardStats, SUCCESS_WINDOW,
+};
 pub use loss::{normalize_advantages, ppo_loss, LossCoefs, LossInputs, LossParts};
 pub use ppo::{Ppo, UpdateMetrics};
-pub use reward::{compose, softplus, IlSchedule, Psi, RewardParts};
+pub use reward::{compose, softplus, IlSchedule, Psi, RewardKind, RewardParts};
 pub use reward_scale::RewardScaler;
 pub use service::{
-    BcPlan, Incoming, LagStats, LearnerIo, LearnerService, RewardKind, ServiceConfig, ServiceSummary,
+    BcPlan, Incoming, LagStats, LearnerIo, LearnerService, ServiceConfig, ServiceSummary,
     UpdateReport,
 };

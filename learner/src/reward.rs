@@ -12,6 +12,44 @@ use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::str::FromStr;
 
+/// Which environment reward is the learner's `r_task`. Parses from and prints as `dense` or
+/// `task` (the command line's and config files' spelling).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "lowercase")]
+pub enum RewardKind {
+    /// The task's shaped reward (for training experts).
+    Dense,
+    /// The binary task-achievement reward (the paper's).
+    #[default]
+    Task,
+}
+
+impl RewardKind {
+    /// The name in config files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            RewardKind::Dense => "dense",
+            RewardKind::Task => "task",
+        }
+    }
+}
+
+impl FromStr for RewardKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<RewardKind, String> {
+        [RewardKind::Dense, RewardKind::Task]
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| format!("unknown reward {s:?}: expected dense or task"))
+    }
+}
+
+impl fmt::Display for RewardKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
 /// The imitation reward ψ as a function of the discriminator logit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
@@ -43,6 +81,23 @@ impl Psi {
             Psi::NegLog1mD => softplus(logit),
             Psi::Logit => logit,
         }
+    }
+}
+
+impl Psi {
+    /// The name in config files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Psi::LogD => "log-d",
+            Psi::NegLog1mD => "neg-log-1m-d",
+            Psi::Logit => "logit",
+        }
+    }
+}
+
+impl fmt::Display for Psi {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
     }
 }
 
@@ -127,16 +182,6 @@ impl<'de> Deserialize<'de> for IlSchedule {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
         let s = String::deserialize(d)?;
         s.parse().map_err(serde::de::Error::custom)
-    }
-}
-
-impl fmt::Display for Psi {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Psi::LogD => "log-d",
-            Psi::NegLog1mD => "neg-log-1m-d",
-            Psi::Logit => "logit",
-        })
     }
 }
 

@@ -4,7 +4,7 @@
 //!
 //! Transport-agnostic: all I/O goes through [`LearnerIo`].
 
-use crate::imitation::{RewardComposer, RewardConfig, RewardStats};
+use crate::reward_composer::{RewardComposer, RewardConfig, RewardStats};
 use crate::{Bc, BcConfig, BcMetrics, LearnerError, Ppo, UpdateMetrics};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -12,16 +12,6 @@ use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 use trgail_proto::{DiscriminatorSnapshot, Header, PolicySnapshot, RolloutFragment};
-
-/// Which environment reward is the learner's `r_task`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum RewardKind {
-    /// The task's shaped reward (for training experts).
-    Dense,
-    /// The binary task-achievement reward.
-    Task,
-}
 
 /// What arrives at the learner.
 // A fragment moves once per arrival; boxing it would add an allocation for nothing.

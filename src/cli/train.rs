@@ -141,11 +141,7 @@ fn parse_algo(s: &str) -> Result<Algo, String> {
 }
 
 fn parse_reward(s: &str) -> Result<RewardKind, String> {
-    match s {
-        "dense" => Ok(RewardKind::Dense),
-        "task" => Ok(RewardKind::Task),
-        _ => Err(format!("unknown reward {s:?}: expected dense or task")),
-    }
+    s.parse()
 }
 
 /// `trgail train`

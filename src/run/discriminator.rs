@@ -13,19 +13,12 @@ use trgail_discriminator::{DiscConfig, DiscService, DiscServiceConfig, DiscSumma
 
 /// The discriminator's settings from a training config.
 pub fn disc_config(cfg: &TrainConfig, tm: &TaskModel) -> DiscConfig {
-    let d = &cfg.disc;
     DiscConfig {
         obs_dim: OBS_DIM,
         act_low: tm.ctrl_lo.iter().map(|&v| v as f32).collect(),
         act_high: tm.ctrl_hi.iter().map(|&v| v as f32).collect(),
-        lr: d.lr,
-        batch: d.batch,
-        hidden: d.hidden.clone(),
-        grad_penalty: d.grad_penalty,
-        entropy_bonus: d.entropy_bonus,
-        agent_replay: d.agent_replay,
         seed: cfg.seed.wrapping_add(7),
-        ..DiscConfig::default()
+        settings: cfg.disc.clone(),
     }
 }
 
@@ -69,13 +62,9 @@ impl DiscRole {
         let service = DiscService::new(
             disc,
             DiscServiceConfig {
-                task: task.name().to_string(),
-                samples_per_step: cfg.disc.samples_per_step,
-                publish_every: cfg.disc.publish_every,
                 checkpoint_every: cfg.checkpoint_every,
                 checkpoint_dir: Some(dir),
-                idle_timeout,
-                max_steps: None,
+                ..DiscServiceConfig::new(task.name(), &cfg.disc, idle_timeout)
             },
         );
         let bus = Arc::new(Bus::open(zenoh, "discriminator")?);

@@ -15,16 +15,9 @@ use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
 use trgail_actor::{TaskModel, ACT_DIM, OBS_DIM};
-use trgail_learner::{BcPlan, LearnerService, Ppo, RewardConfig, ServiceConfig};
+use trgail_learner::{BcPlan, LearnerService, Ppo, ServiceConfig};
 use trgail_proto::NetSpec;
 use trgail_proto::{decode, PolicySnapshot};
-
-/// The learner's reward for `cfg`'s algorithm.
-pub fn reward_config(cfg: &TrainConfig) -> RewardConfig {
-    let (w_task, w_il) = cfg.weights();
-    let im = &cfg.imitation;
-    RewardConfig { base: cfg.reward, w_task, w_il, psi: im.psi, clip: (im.clip[0], im.clip[1]), schedule: im.schedule }
-}
 
 /// Evaluation rounds of a BC-only run (points of its learning curve).
 const BC_ROUNDS: usize = 10;
@@ -142,7 +135,7 @@ impl LearnerRole {
                 steps_per_update: cfg.samples_per_update(),
                 total_steps: cfg.steps,
                 max_policy_lag: cfg.max_policy_lag,
-                reward: reward_config(cfg),
+                reward: cfg.reward_config(),
                 // A resumed checkpoint already holds the behaviour-cloned policy.
                 bc: if resume.is_some() { None } else { bc_plan(cfg, &tm)? },
                 disc_wait: idle_timeout,

@@ -490,8 +490,8 @@ mod tests {
             (spec, spec.config(&cfg), serde_json::to_string(&record("pusher", algo, k, 0, 1.0, None)).unwrap())
         };
         let with = |c: &TrainConfig, disc_lr: f64, w_task: f64, w_il: f64| TrainConfig {
-            disc: crate::config::DiscSettings { lr: disc_lr, ..c.disc.clone() },
-            imitation: crate::config::ImitationConfig { w_task, w_il, ..c.imitation.clone() },
+            disc: trgail_discriminator::DiscSettings { lr: disc_lr, ..c.disc.clone() },
+            imitation: trgail_learner::RewardSettings { w_task, w_il, ..c.imitation.clone() },
             ..c.clone()
         };
         let (lr, wt, wi) = (cfg.disc.lr, cfg.imitation.w_task, cfg.imitation.w_il);

@@ -8,16 +8,69 @@
 
 use std::collections::{HashMap, VecDeque};
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use trgail_nets::DiscScorer;
 use trgail_proto::{DiscriminatorSnapshot, RolloutFragment};
 
 use crate::error::LearnerError;
-use crate::reward::{compose, IlSchedule, Psi};
-use crate::service::RewardKind;
+use crate::reward::{compose, IlSchedule, Psi, RewardKind};
 
 /// Finished episodes the success rate is computed over.
 pub const SUCCESS_WINDOW: usize = 100;
+
+/// The reward's mix as a run sets it: the `[imitation]` section of a run config. The
+/// algorithm decides which weights apply (gail drops `w_task`, ppo drops `w_il`): see
+/// [`RewardConfig::new`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RewardSettings {
+    /// Weight of the task reward (forced to 0 by `algo = "gail"`).
+    pub w_task: f64,
+    /// Weight of the imitation reward ψ(D) (forced to 0 by `ppo` and `bc+ppo`). The default,
+    /// 0.1, makes one step of task achievement worth the largest imitation penalty (ψ clipped
+    /// at −10): before the first success the reward is all imitation (and PPO's reward
+    /// scaling removes its scale), after it the task decides. With the paper's 1 : 1, log D
+    /// (−2 to −6 per step once D wins) drowned the 0/1 task reward on Striker (see the
+    /// README's results).
+    pub w_il: f64,
+    /// ψ: `log-d` (the paper's), `neg-log-1m-d` or `logit`.
+    pub psi: Psi,
+    /// ψ is clipped to `[clip[0], clip[1]]`.
+    pub clip: [f64; 2],
+    /// How `w_il` changes: `constant`, `linear:END` or `adaptive`.
+    pub schedule: IlSchedule,
+}
+
+impl Default for RewardSettings {
+    fn default() -> Self {
+        RewardSettings {
+            w_task: 1.0,
+            w_il: 0.1,
+            psi: Psi::LogD,
+            clip: [-10.0, 10.0],
+            schedule: IlSchedule::Constant,
+        }
+    }
+}
+
+impl RewardSettings {
+    /// Checks the weights (finite, ≥ 0) and the clip (finite, low < high).
+    pub fn validate(&self) -> Result<(), LearnerError> {
+        let bad = |field: &'static str, reason: &str| {
+            Err(LearnerError::Config { field, reason: reason.to_string() })
+        };
+        for (field, w) in [("imitation.w_task", self.w_task), ("imitation.w_il", self.w_il)] {
+            if !(w.is_finite() && w >= 0.0) {
+                return bad(field, "must be finite and >= 0");
+            }
+        }
+        let [lo, hi] = self.clip;
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return bad("imitation.clip", "must be two finite numbers, low < high");
+        }
+        Ok(())
+    }
+}
 
 /// How the learner's reward is made.
 #[derive(Debug, Clone, PartialEq)]
@@ -37,9 +90,22 @@ pub struct RewardConfig {
 }
 
 impl RewardConfig {
+    /// `base` as `r_task` with the weights `w_task`, `w_il` (what the algorithm makes of
+    /// `settings`' weights) and `settings`' ψ, clip and schedule.
+    pub fn new(base: RewardKind, settings: &RewardSettings, w_task: f64, w_il: f64) -> RewardConfig {
+        RewardConfig {
+            base,
+            w_task,
+            w_il,
+            psi: settings.psi,
+            clip: (settings.clip[0], settings.clip[1]),
+            schedule: settings.schedule,
+        }
+    }
+
     /// `r_task` alone (PPO on the task or the dense reward).
     pub fn env_only(base: RewardKind) -> RewardConfig {
-        RewardConfig { base, w_task: 1.0, w_il: 0.0, psi: Psi::LogD, clip: (-10.0, 10.0), schedule: IlSchedule::Constant }
+        RewardConfig::new(base, &RewardSettings::default(), 1.0, 0.0)
     }
 
     /// Whether a discriminator is ever needed: some part of the run has `w_il > 0`.

@@ -1,0 +1,121 @@
+//! [`DiscSettings`]: every setting of the discriminator, as a run config's `[disc]` section
+//! holds it, with its defaults in one [`Default`].
+
+use serde::{Deserialize, Serialize};
+use trgail_proto::{MAX_HIDDEN_LAYERS, MAX_HIDDEN_WIDTH};
+
+use crate::error::DiscError;
+
+/// The discriminator's hyper-parameters and training schedule. Every field has a default; in a
+/// TOML or JSON file, unknown keys are an error.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DiscSettings {
+    /// Adam learning rate (constant).
+    pub lr: f64,
+    /// The global gradient norm is clipped to this before each Adam step (> 0).
+    pub max_grad_norm: f64,
+    /// Rows per training step: half expert, half agent (≥ 2).
+    pub batch: usize,
+    /// Hidden layer widths.
+    pub hidden: Vec<usize>,
+    /// Weight of the zero-centred gradient penalty `E‖∂logit/∂x‖²` on expert rows (0 = off).
+    pub grad_penalty: f64,
+    /// Weight of the Bernoulli entropy of D, subtracted from the loss (0 = off).
+    pub entropy_bonus: f64,
+    /// Most recent agent transitions kept for training.
+    pub agent_replay: usize,
+    /// Observations are clipped to `[-obs_clip, obs_clip]` after normalization.
+    pub obs_clip: f32,
+    /// One training step per this many new agent transitions.
+    pub samples_per_step: usize,
+    /// Publish a snapshot (and report metrics) every this many training steps.
+    pub publish_every: u64,
+}
+
+impl Default for DiscSettings {
+    fn default() -> Self {
+        Self {
+            lr: 3e-4,
+            max_grad_norm: 10.0,
+            batch: 512,
+            hidden: vec![64, 64],
+            grad_penalty: 0.0,
+            entropy_bonus: 0.0,
+            agent_replay: 50_000,
+            obs_clip: trgail_nets::DEFAULT_OBS_CLIP,
+            samples_per_step: 512,
+            publish_every: 2,
+        }
+    }
+}
+
+impl DiscSettings {
+    /// Checks every field: `batch >= 2`, positive finite `lr`, `max_grad_norm` and
+    /// `obs_clip`, non-negative finite regularizer weights, hidden widths within the wire
+    /// protocol's bounds (so every snapshot validates), `samples_per_step` and
+    /// `publish_every` at least 1.
+    pub fn validate(&self) -> Result<(), DiscError> {
+        let bad = |what: String| Err(DiscError::Config(what));
+        let widths_ok = self.hidden.len() <= MAX_HIDDEN_LAYERS
+            && self
+                .hidden
+                .iter()
+                .all(|h| (1..=MAX_HIDDEN_WIDTH as usize).contains(h));
+        if self.hidden.is_empty() || !widths_ok {
+            return bad(format!(
+                "hidden {:?} (1..={MAX_HIDDEN_LAYERS} layers of 1..={MAX_HIDDEN_WIDTH})",
+                self.hidden
+            ));
+        }
+        let positive = |x: f64| x.is_finite() && x > 0.0;
+        let weight = |x: f64| x.is_finite() && x >= 0.0;
+        if self.batch < 2
+            || !positive(self.lr)
+            || !positive(self.max_grad_norm)
+            || !positive(f64::from(self.obs_clip))
+            || !weight(self.grad_penalty)
+            || !weight(self.entropy_bonus)
+        {
+            return bad(format!(
+                "batch {} (>= 2), lr {}, max_grad_norm {}, obs_clip {} (> 0), \
+                 grad_penalty {}, entropy_bonus {} (>= 0)",
+                self.batch,
+                self.lr,
+                self.max_grad_norm,
+                self.obs_clip,
+                self.grad_penalty,
+                self.entropy_bonus
+            ));
+        }
+        if self.samples_per_step == 0 || self.publish_every == 0 {
+            return bad(format!(
+                "samples_per_step {} and publish_every {} must be at least 1",
+                self.samples_per_step, self.publish_every
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_files_fill_them() {
+        DiscSettings::default().validate().unwrap();
+        let s: DiscSettings = serde_json::from_str(r#"{"lr": 1e-3, "hidden": [32]}"#).unwrap();
+        assert_eq!((s.lr, s.hidden.clone()), (1e-3, vec![32]));
+        assert_eq!(s.batch, DiscSettings::default().batch);
+        assert!(serde_json::from_str::<DiscSettings>(r#"{"batchh": 4}"#).is_err());
+        for bad in [
+            DiscSettings { samples_per_step: 0, ..DiscSettings::default() },
+            DiscSettings { publish_every: 0, ..DiscSettings::default() },
+            DiscSettings { batch: 1, ..DiscSettings::default() },
+            DiscSettings { hidden: vec![], ..DiscSettings::default() },
+        ] {
+            assert!(matches!(bad.validate(), Err(DiscError::Config(_))), "{bad:?}");
+        }
+    }
+}
