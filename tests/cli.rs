@@ -138,3 +138,64 @@ fn train_config_file_reruns_and_bad_configs_are_refused() {
     assert_clean_error(&["train", "--config", &bad_task, "--no-progress"], "unknown task");
     assert_clean_error(&["train", "--steps", "0", "--no-progress"], "steps");
 }
+
+/// Every `[config KEY; default: VALUE]` in a role's `--help`.
+fn help_defaults(role: &str) -> Vec<(String, String)> {
+    let out = trgail(&[role, "--help"]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let mut found = Vec::new();
+    let mut rest = text.as_str();
+    while let Some(i) = rest.find("[config ") {
+        rest = &rest[i + "[config ".len()..];
+        let end = rest.find(']').expect("a closed bracket");
+        let (key, default) = rest[..end].split_once("; default: ").expect("key; default: value");
+        found.push((key.to_string(), default.to_string()));
+        rest = &rest[end..];
+    }
+    found
+}
+
+/// The value at a dotted key of a TOML table.
+fn toml_at<'a>(table: &'a toml::Value, key: &str) -> Option<&'a toml::Value> {
+    key.split('.').try_fold(table, |v, k| v.get(k))
+}
+
+#[test]
+fn help_defaults_are_what_a_run_uses() {
+    // A default `trgail train`, stopped once it has written its config.toml.
+    let dir = std::env::temp_dir().join(format!("trgail-cli-defaults-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_trgail"))
+        .args(["train", "--no-progress", "--run-dir"])
+        .arg(&dir)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let path = dir.join("config.toml");
+    let written = common::wait_for(std::time::Duration::from_secs(60), "config.toml", || {
+        std::fs::read_to_string(&path).ok().filter(|t| t.contains("[ppo]"))
+    });
+    let _ = child.kill();
+    let _ = child.wait();
+    let written: toml::Value = toml::from_str(&written).unwrap();
+    let mut checked = 0;
+    for role in ["train", "learner", "discriminator", "actor", "expert-stream"] {
+        for (key, shown) in help_defaults(role) {
+            checked += 1;
+            match toml_at(&written, &key) {
+                None => assert!(shown.starts_with("unset"), "{role} --help: {key} defaults to {shown}, the run has it unset"),
+                Some(toml::Value::String(s)) => assert_eq!(&shown, s, "{role} --help: {key}"),
+                Some(v) => {
+                    let parsed: toml::Value = toml::from_str(&format!("x = {shown}")).unwrap_or_else(|e| panic!("{key}: {shown}: {e}"));
+                    assert_eq!(&parsed["x"], v, "{role} --help: {key}");
+                }
+            }
+        }
+    }
+    // train alone shows every run-config flag.
+    assert!(checked >= 30 + 10, "only {checked} defaults found");
+    assert!(help_defaults("train").iter().any(|(k, v)| k == "disc.publish_every" && v == "2"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

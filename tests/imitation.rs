@@ -5,16 +5,13 @@
 
 mod common;
 
-use common::{small_config, temp_dir, trgail};
+use common::{context, embedded, placement, small_config, temp_dir, trgail};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 use trgail::config::Algo;
-use trgail::run::discriminator::DiscRole;
-use trgail::run::expert_stream::ExpertStream;
-use trgail::run::learner::LearnerRole;
+use trgail::run::spawn;
 use trgail::transport::{free_port, ZenohArgs};
-use trgail_actor::{Task, TaskModel, WorkerConfig};
 
 /// A small TRGAIL config on the task reward.
 fn trgail_config(steps: u64, trajectories: usize) -> trgail::config::TrainConfig {
@@ -40,35 +37,23 @@ fn learner_discriminator_and_expert_stream_exchange_over_zenoh_with_a_late_discr
     let run = "imitation";
     let cfg = trgail_config(4096, 3);
     let stop = Arc::new(AtomicBool::new(false));
-    let learner = LearnerRole::start(&cfg, cfg.task_model().unwrap(), &ZenohArgs::loopback(run, Some(port), None), &dir, None, false, Duration::from_secs(30))
-        .unwrap();
-    let learner = {
-        let s = stop.clone();
-        std::thread::spawn(move || learner.run(&s))
-    };
+    let ctx = context(&cfg, &dir);
+    let peer = || ZenohArgs::loopback(run, None, Some(port));
+    let learner = ctx.learner(&ZenohArgs::loopback(run, Some(port), None), None, false).unwrap();
+    let learner = spawn("learner", learner, Arc::new(AtomicBool::new(false))).unwrap();
     // The expert stream publishes its three trajectories before any discriminator exists.
-    let expert = ExpertStream::start(&ZenohArgs::loopback(run, None, Some(port)), Task::Pusher, None, 3, None, stop.clone()).unwrap();
+    let expert = ctx.expert_stream(&peer()).unwrap();
     assert_eq!(expert.trajectories(), 3);
-    let expert = {
-        let s = stop.clone();
-        std::thread::spawn(move || expert.serve(&s))
-    };
+    let expert = spawn("expert", expert, stop.clone()).unwrap();
     std::thread::sleep(Duration::from_millis(800));
     // The late joiner.
-    let disc = DiscRole::start(&cfg, &*cfg.task_model().unwrap(), &ZenohArgs::loopback(run, None, Some(port)), &dir, None, Duration::from_secs(30), None, stop.clone())
-        .unwrap();
-    let disc = std::thread::spawn(move || disc.run());
-    let tm = TaskModel::load(Task::Pusher, None).unwrap();
-    let worker = WorkerConfig { n_envs: 4, threads: 1, fragment_steps: 64, seed: 3, backpressure: None, max_fragments: None };
-    let actor = {
-        let (s, z) = (stop.clone(), ZenohArgs::loopback(run, None, Some(port)));
-        std::thread::spawn(move || trgail::run::actor::run("actor-0", tm, worker, &z, None, s))
-    };
-    let summary = learner.join().unwrap().unwrap();
+    let disc = spawn("disc", ctx.discriminator(&peer(), None).unwrap(), stop.clone()).unwrap();
+    let actor = spawn("actor-0", ctx.actor(&peer(), placement("actor-0", 3)).unwrap(), stop.clone()).unwrap();
+    let summary = learner.join().unwrap();
     stop.store(true, Ordering::Relaxed);
-    actor.join().unwrap().unwrap();
+    actor.join().unwrap();
     expert.join().unwrap();
-    let disc = serde_json::to_value(disc.join().unwrap().unwrap()).unwrap();
+    let disc = disc.join().unwrap();
     eprintln!("learner {summary}\ndiscriminator {disc}");
     // All three trajectories (100 steps each) reached the late joiner, once each.
     assert_eq!(disc["expert_rows"].as_u64(), Some(300), "{disc}");
@@ -92,7 +77,7 @@ fn embedded_train_runs_every_algorithm() {
         cfg.algo = algo;
         cfg.bc.steps = 100;
         cfg.record = false;
-        let s = trgail::commands::train::train_embedded(&cfg, &dir, None, false, Arc::new(AtomicBool::new(false)))
+        let s = embedded(&cfg, &dir, None)
             .unwrap_or_else(|e| panic!("{algo}: {e:#}"));
         assert_eq!(s["algo"], algo.name(), "{s}");
         assert!(s["final_eval"]["mean_score"].is_number(), "{algo}: {s}");
@@ -130,7 +115,7 @@ fn bad_demonstrations_are_refused_with_clear_errors() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("not an MCAP file"), "{err}");
     // A demonstrations file written by another protocol version.
-    let demo = trgail::demos::load(None, Task::Pusher, 1).unwrap().remove(0);
+    let demo = trgail::demos::load(None, trgail_actor::Task::Pusher, 1).unwrap().remove(0);
     let mut bytes = trgail_proto::encode(&demo).unwrap();
     bytes[4..6].copy_from_slice(&(trgail_proto::PROTOCOL_VERSION + 1).to_le_bytes());
     let future = dir.join("future.mcap");

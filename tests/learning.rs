@@ -12,9 +12,6 @@
 
 mod common;
 
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
-use trgail::commands::train::train_embedded;
 
 #[test]
 fn ppo_learns_pusher_dense_reward_on_a_small_budget() {
@@ -31,7 +28,7 @@ fn ppo_learns_pusher_dense_reward_on_a_small_budget() {
         eval_episodes: 20,
         ..Default::default()
     };
-    let s = train_embedded(&cfg, &dir, None, false, Arc::new(AtomicBool::new(false))).unwrap();
+    let s = common::embedded(&cfg, &dir, None).unwrap();
     let ret = s["final_eval"]["mean_return"].as_f64().unwrap();
     eprintln!("final deterministic return {ret:.1} after {} steps, {:.0} steps/s", s["env_steps"], s["env_steps_per_s"]);
     assert!(ret > -44.0, "PPO did not learn: {s}");

@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{small_config, temp_dir, wait_for};
+use common::{context, placement, small_config, temp_dir, wait_for};
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::{Command, Stdio};
@@ -13,7 +13,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use trgail::record::{self, LogReader};
-use trgail::run::learner::LearnerRole;
+use trgail::run::spawn;
 use trgail::transport::{free_port, Bus, ZenohArgs};
 use trgail_proto::{decode, encode, EpisodeSummary, Header, RolloutFragment};
 
@@ -37,46 +37,24 @@ fn records_a_live_learner_and_actor_run() {
     let port = free_port().unwrap();
     let run = "reclive";
     let cfg = small_config(1024);
-    let role = LearnerRole::start(&cfg, cfg.task_model().unwrap(), &ZenohArgs::loopback(run, Some(port), None), &dir, None, false, Duration::from_secs(30))
-        .unwrap();
-    // The recorder joins first, so it sees every snapshot.
+    let ctx = context(&cfg, &dir);
+    let peer = || ZenohArgs::loopback(run, None, Some(port));
+    let role = ctx.learner(&ZenohArgs::loopback(run, Some(port), None), None, false).unwrap();
+    // The recorder joins first, so it sees every snapshot: it is subscribed once started.
     let out = dir.join("run.mcap");
     let rec_stop = Arc::new(AtomicBool::new(false));
-    let ready = Arc::new(AtomicBool::new(false));
-    let recorder = {
-        let (stop, ready, out) = (rec_stop.clone(), ready.clone(), out.clone());
-        let z = ZenohArgs::loopback(run, None, Some(port));
-        std::thread::spawn(move || record::run(&z, &out, stop, None, Some(ready)))
-    };
-    wait_for(Duration::from_secs(10), "the recorder to subscribe", || ready.load(Ordering::SeqCst).then_some(()));
+    let recorder = spawn("recorder", ctx.recorder(&peer(), &out).unwrap(), rec_stop.clone()).unwrap();
     std::thread::sleep(Duration::from_millis(500));
-    let stop = Arc::new(AtomicBool::new(false));
-    let learner = {
-        let stop = stop.clone();
-        std::thread::spawn(move || role.run(&stop))
-    };
-    let tm = trgail_actor::TaskModel::load(trgail_actor::Task::Pusher, None).unwrap();
-    let worker = trgail_actor::WorkerConfig {
-        n_envs: 4,
-        threads: 1,
-        fragment_steps: 64,
-        seed: 1,
-        backpressure: None,
-        max_fragments: None,
-    };
+    let learner = spawn("learner", role, Arc::new(AtomicBool::new(false))).unwrap();
     let actor_stop = Arc::new(AtomicBool::new(false));
-    let actor = {
-        let s = actor_stop.clone();
-        let z = ZenohArgs::loopback(run, None, Some(port));
-        std::thread::spawn(move || trgail::run::actor::run("a0", tm, worker, &z, None, s))
-    };
-    let summary = learner.join().unwrap().unwrap();
+    let actor = spawn("a0", ctx.actor(&peer(), placement("a0", 1)).unwrap(), actor_stop.clone()).unwrap();
+    let summary = learner.join().unwrap();
     actor_stop.store(true, Ordering::Relaxed);
-    actor.join().unwrap().unwrap();
+    actor.join().unwrap();
     std::thread::sleep(Duration::from_millis(300));
     rec_stop.store(true, Ordering::SeqCst);
-    let stats = recorder.join().unwrap().unwrap();
-    assert!(stats.writer.messages > 0, "{stats:?}");
+    let stats = recorder.join().unwrap();
+    assert!(stats["messages"].as_u64().unwrap() > 0, "{stats}");
 
     let info = record::info(&out).unwrap();
     let j = info.to_json();

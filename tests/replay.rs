@@ -6,10 +6,7 @@ mod common;
 
 use common::trgail;
 
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
 use std::time::Duration;
-use trgail::commands::train::train_embedded;
 use trgail::transport::{free_port, Bus, Incoming, ZenohArgs};
 use trgail_proto::RolloutFragment;
 
@@ -18,9 +15,9 @@ fn record_info_rescore_and_replay_a_real_run() {
     let dir = common::temp_dir("replay");
     let mut cfg = common::small_config(2048);
     cfg.record = true;
-    let summary = train_embedded(&cfg, &dir, None, false, Arc::new(AtomicBool::new(false))).unwrap();
+    let summary = common::embedded(&cfg, &dir, None).unwrap();
     let log = dir.join("log.mcap");
-    assert!(summary["log"]["samples"].as_u64().unwrap() > 0, "{summary}");
+    assert!(summary["log"]["messages"].as_u64().unwrap() > 0, "{summary}");
 
     // log info: the run's channels, complete, with every policy version.
     let info = trgail::record::info(&log).unwrap().to_json();

@@ -4,13 +4,12 @@
 
 mod common;
 
-use common::{small_config, temp_dir, wait_for};
+use common::{context, embedded, placement, small_config, temp_dir, wait_for};
 use std::process::{Command, Stdio};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Duration;
-use trgail::commands::train::train_embedded;
-use trgail::run::learner::LearnerRole;
+use trgail::run::spawn;
 use trgail::transport::{actor_links, free_port, Bus, LearnerLink, ZenohArgs};
 use trgail_actor::PolicySource;
 use trgail_learner::{LearnerIo, Ppo, PpoConfig};
@@ -89,12 +88,11 @@ fn late_joining_actor_gets_the_current_policy_at_once() {
 #[test]
 fn resume_continues_version_numbers() {
     let dir = temp_dir("resume");
-    let first = train_embedded(&small_config(1024), &dir.join("a"), None, false, Arc::new(AtomicBool::new(false))).unwrap();
+    let first = embedded(&small_config(1024), &dir.join("a"), None).unwrap();
     let v1 = first["version"].as_u64().unwrap();
     assert_eq!(v1, 4, "1024 steps / 256 per update: {first}");
     let ckpt = dir.join("a/checkpoints/latest");
-    let second =
-        train_embedded(&small_config(2048), &dir.join("b"), Some(&ckpt), false, Arc::new(AtomicBool::new(false))).unwrap();
+    let second = embedded(&small_config(2048), &dir.join("b"), Some(&ckpt)).unwrap();
     assert_eq!(second["version"].as_u64().unwrap(), 8, "{second}");
     assert_eq!(second["env_steps"].as_u64().unwrap(), 2048);
     // The resumed run's first update is version v1 + 1.
@@ -119,13 +117,9 @@ fn bad_fragments_are_rejected_and_counted_while_training_goes_on() {
     let run = "badfrags";
     let mut cfg = small_config(1536);
     cfg.max_policy_lag = 1;
-    let role = LearnerRole::start(&cfg, cfg.task_model().unwrap(), &ZenohArgs::loopback(run, Some(port), None), &dir, None, false, Duration::from_secs(30))
-        .unwrap();
-    let stop = Arc::new(AtomicBool::new(false));
-    let learner = {
-        let stop = stop.clone();
-        std::thread::spawn(move || role.run(&stop))
-    };
+    let ctx = context(&cfg, &dir);
+    let role = ctx.learner(&ZenohArgs::loopback(run, Some(port), None), None, false).unwrap();
+    let learner = spawn("learner", role, Arc::new(AtomicBool::new(false))).unwrap();
     // A misbehaving sender: garbage, another protocol version, wrong shapes, NaN, wrong dims.
     let evil = Bus::open(&ZenohArgs::loopback(run, None, Some(port)), "evil").unwrap();
     let key = evil.keys().rollout("evil").unwrap();
@@ -151,17 +145,12 @@ fn bad_fragments_are_rejected_and_counted_while_training_goes_on() {
         evil.put_raw(&key, b.clone()).unwrap();
     }
     // A good actor trains alongside.
-    let tm = trgail_actor::TaskModel::load(trgail_actor::Task::Pusher, None).unwrap();
-    let worker = trgail_actor::WorkerConfig { n_envs: 4, threads: 1, fragment_steps: 64, seed: 1, backpressure: None, max_fragments: None };
     let actor_stop = Arc::new(AtomicBool::new(false));
-    let actor = {
-        let s = actor_stop.clone();
-        let z = ZenohArgs::loopback(run, None, Some(port));
-        std::thread::spawn(move || trgail::run::actor::run("good", tm, worker, &z, None, s))
-    };
-    let summary = learner.join().unwrap().unwrap();
+    let actor = ctx.actor(&ZenohArgs::loopback(run, None, Some(port)), placement("good", 1)).unwrap();
+    let actor = spawn("good", actor, actor_stop.clone()).unwrap();
+    let summary = learner.join().unwrap();
     actor_stop.store(true, std::sync::atomic::Ordering::Relaxed);
-    actor.join().unwrap().unwrap();
+    actor.join().unwrap();
     let rejected = &summary["rejected"];
     let total: u64 = rejected.as_object().unwrap().values().map(|v| v.as_u64().unwrap()).sum();
     assert_eq!(total, bad.len() as u64, "{summary}");

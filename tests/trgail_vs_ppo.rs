@@ -15,15 +15,12 @@
 
 mod common;
 
-use std::sync::atomic::AtomicBool;
-use std::sync::Arc;
-use trgail::commands::train::train_embedded;
 use trgail::config::{Algo, TrainConfig};
 
 fn score(algo: Algo, seed: u64) -> f64 {
     let dir = common::temp_dir(&format!("vs-{}-{seed}", algo.name()));
     let cfg = TrainConfig { task: "striker".into(), algo, seed, trajectories: 1, record: false, ..TrainConfig::default() };
-    let s = train_embedded(&cfg, &dir, None, false, Arc::new(AtomicBool::new(false))).unwrap();
+    let s = common::embedded(&cfg, &dir, None).unwrap();
     let score = s["best_eval"]["mean_score"].as_f64().unwrap();
     eprintln!("{algo} seed {seed}: {score:.1} ({:.0} s)", s["wall_s"].as_f64().unwrap_or(0.0));
     let _ = std::fs::remove_dir_all(&dir);

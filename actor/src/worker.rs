@@ -88,7 +88,7 @@ pub enum WorkerError {
 }
 
 /// What a finished worker did.
-#[derive(Debug, Clone, Default, PartialEq)]
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
 pub struct WorkerStats {
     /// Fragments delivered.
     pub fragments: u64,

@@ -2,11 +2,14 @@
 //! newcomer can follow; defaults equal the well-known values.
 
 mod experiment;
-mod train;
+mod roles;
+pub mod settings;
 
-pub use train::{
-    ActorArgs, DiscriminatorArgs, EvalArgs, ExpertStreamArgs, LearnerArgs, TrainArgs, TrainOverrides,
+pub use roles::{
+    ActorArgs, DiscriminatorArgs, EvalArgs, ExpertStreamArgs, IdleTimeoutArgs, LearnerArgs,
+    LearnerTimeoutArgs, RunDirArgs, TrainArgs,
 };
+pub use settings::TrainOverrides;
 pub use experiment::{ExperimentCommand, PaperArgs};
 
 use clap::{Args, Parser, Subcommand, ValueEnum};

@@ -81,7 +81,7 @@ pub fn run(args: &BenchRecordArgs) -> anyhow::Result<()> {
         w.write_sample(key, m, trgail_proto::now_ns())?;
         count += 1;
         bytes += m.len() as u64;
-        if last_flush.elapsed() >= crate::record::FLUSH_EVERY {
+        if last_flush.elapsed() >= crate::run::recorder::FLUSH_EVERY {
             w.flush()?;
             last_flush = Instant::now();
         }

@@ -15,7 +15,8 @@
 //! the actors' inference / env stepping / publishing / waiting seconds.
 
 use super::print_json;
-use super::train::train_embedded;
+use crate::run::embedded::train_embedded;
+use crate::run::{RunContext, Timeouts};
 use crate::cli::BenchTrainArgs;
 use crate::config::{Algo, TrainConfig};
 use serde_json::json;
@@ -107,7 +108,8 @@ fn timed_run(cfg: &TrainConfig, run_dir: &std::path::Path, seconds: f64) -> anyh
             stop.store(true, Ordering::Relaxed);
         })
     };
-    let summary = train_embedded(cfg, run_dir, None, false, stop)?;
+    let ctx = RunContext::new(cfg.clone(), run_dir, Timeouts::embedded())?;
+    let summary = train_embedded(&ctx, None, false, stop)?;
     let _ = timer.join();
     Ok(summary)
 }

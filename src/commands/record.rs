@@ -2,6 +2,8 @@
 //! SIGINT/SIGTERM (or `--seconds`), then finishes the file with its summary.
 
 use crate::cli::RecordArgs;
+use crate::run::recorder::RecorderRole;
+use crate::run::Role;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -37,7 +39,9 @@ pub fn run(args: &RecordArgs) -> anyhow::Result<()> {
     let stop = Arc::new(AtomicBool::new(false));
     stop_on_signals(stop.clone())?;
     eprintln!("recording trgail/{}/** to {}", args.zenoh.run, args.out.display());
-    let stats = crate::record::run(&args.zenoh, &args.out, stop, args.seconds, None)?;
-    println!("{}", serde_json::to_string(&stats.to_json())?);
+    let mut recorder = RecorderRole::start(&args.zenoh, &args.out, None)?;
+    recorder.deadline = args.seconds.map(std::time::Duration::from_secs_f64);
+    let stats = recorder.run(stop)?;
+    println!("{}", serde_json::to_string(&stats)?);
     Ok(())
 }

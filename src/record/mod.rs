@@ -2,8 +2,8 @@
 //!
 //! - [`writer::LogWriter`] files raw samples into an MCAP log ([`crate::logfmt`]).
 //! - [`reader::LogReader`] reads one back, tolerating a truncated tail.
-//! - [`run`] subscribes to everything under the run's key prefix and writes
-//!   every sample until a stop flag is set (`trgail record`).
+//! - The recorder role ([`crate::run::recorder`]) subscribes to everything under the run's
+//!   key prefix and writes every sample through a [`LogWriter`].
 //! - [`info`] summarizes a log (`trgail log info`).
 
 pub mod glob;
@@ -14,107 +14,9 @@ pub mod writer;
 pub use reader::{LogMessage, LogReader, OwnedLogMessage, ScanEnd};
 pub use writer::{LogWriter, WriterStats};
 
-use crate::transport::{Bus, ZenohArgs};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{sync_channel, RecvTimeoutError};
-use std::sync::Arc;
-use std::time::{Duration, Instant};
-use trgail_proto::{decode, kind, now_ns, peek_kind, PolicySnapshot, RolloutFragment};
-
-/// Longest time between two chunk flushes of the recorder.
-pub const FLUSH_EVERY: Duration = Duration::from_millis(500);
-
-/// What a recording did.
-#[derive(Debug, Clone, Default)]
-pub struct RecordStats {
-    /// The writer's counters.
-    pub writer: WriterStats,
-    /// Seconds recorded.
-    pub seconds: f64,
-}
-
-impl RecordStats {
-    /// As JSON.
-    pub fn to_json(&self) -> serde_json::Value {
-        serde_json::json!({
-            "messages": self.writer.messages,
-            "mirrors": self.writer.mirrors,
-            "bytes": self.writer.bytes,
-            "channels": self.writer.channels,
-            "flushes": self.writer.flushes,
-            "seconds": self.seconds,
-        })
-    }
-}
-
-/// Records every sample under the run's key prefix (`trgail/<run>/**`) to
-/// `out` until `stop` is set (or `seconds` pass), flushing a chunk at least
-/// every [`FLUSH_EVERY`]; then finishes the file with its summary.
-/// `ready` (if given) is set once the subscriber is declared.
-pub fn run(
-    zenoh: &ZenohArgs,
-    out: &Path,
-    stop: Arc<AtomicBool>,
-    seconds: Option<f64>,
-    ready: Option<Arc<AtomicBool>>,
-) -> anyhow::Result<RecordStats> {
-    let mut writer = LogWriter::create(out)?;
-    let bus = Bus::open(zenoh, "recorder")?;
-    // Bounded: if the disk cannot keep up, zenoh's callback blocks and
-    // backpressure (congestion control Block) slows the publishers, nothing is dropped.
-    let (tx, rx) = sync_channel::<(String, Vec<u8>, u64)>(4096);
-    let sub = bus.subscribe_raw(&bus.keys().all(), move |key, bytes, _ts| {
-        let _ = tx.send((key.to_string(), bytes, now_ns()));
-    })?;
-    if let Some(r) = &ready {
-        r.store(true, Ordering::SeqCst);
-    }
-    let start = Instant::now();
-    let deadline = seconds.map(|s| start + Duration::from_secs_f64(s));
-    let mut last_flush = Instant::now();
-    let mut dirty = false;
-    let mut result = Ok(());
-    loop {
-        if stop.load(Ordering::Relaxed) || deadline.is_some_and(|d| Instant::now() >= d) {
-            break;
-        }
-        match rx.recv_timeout(Duration::from_millis(50)) {
-            Ok((key, bytes, t)) => {
-                if let Err(e) = writer.write_sample(&key, &bytes, t) {
-                    result = Err(e);
-                    break;
-                }
-                dirty = true;
-            }
-            Err(RecvTimeoutError::Timeout) => {}
-            Err(RecvTimeoutError::Disconnected) => break,
-        }
-        if dirty && last_flush.elapsed() >= FLUSH_EVERY {
-            if let Err(e) = writer.flush() {
-                result = Err(e);
-                break;
-            }
-            dirty = false;
-            last_flush = Instant::now();
-        }
-    }
-    drop(sub);
-    // What already arrived is written too.
-    while let Ok((key, bytes, t)) = rx.try_recv() {
-        if result.is_ok() {
-            result = writer.write_sample(&key, &bytes, t);
-        }
-    }
-    bus.close();
-    let stats = writer.finish()?;
-    result?;
-    Ok(RecordStats {
-        writer: stats,
-        seconds: start.elapsed().as_secs_f64(),
-    })
-}
+use trgail_proto::{decode, kind, peek_kind, PolicySnapshot, RolloutFragment};
 
 /// Per-channel counts of a log.
 #[derive(Debug, Clone, Default)]

@@ -139,6 +139,19 @@ impl LogWriter {
         })
     }
 
+    /// Writes the run's [`RunMetadata`](crate::logfmt::RunMetadata) record (task, model
+    /// hash, algorithm, config), so the log can be re-scored alone.
+    pub fn write_run_metadata(&mut self, cfg: &crate::config::TrainConfig) -> anyhow::Result<()> {
+        let meta = crate::logfmt::RunMetadata::of(cfg)?;
+        self.w
+            .write_metadata(&mcap::records::Metadata {
+                name: crate::logfmt::RUN_METADATA.to_string(),
+                metadata: meta.to_map(),
+            })
+            .context("write the run metadata")?;
+        Ok(())
+    }
+
     /// Counters so far.
     pub fn stats(&self) -> &WriterStats {
         &self.stats

@@ -1,35 +1,101 @@
-//! The actor role: a `RolloutWorker` wired to zenoh.
+//! The actor role: a `RolloutWorker` over the run's environments, wired to zenoh.
 
-use crate::transport::{actor_links, Bus, ZenohArgs};
+use super::{Role, RunContext};
+use crate::transport::{actor_links, Bus, PolicyInbox, RolloutOutbox, ZenohArgs};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use trgail_actor::{RolloutWorker, TaskModel, WorkerConfig, WorkerStats};
+use trgail_actor::{env_seed, Credits, RolloutWorker, WorkerConfig, WorkerStats};
 
-/// Runs one actor until `stop` is set, `max_fragments` are sent, or (with
-/// `learner_timeout`) the learner has been gone that long after being seen.
-pub fn run(
-    id: &str,
-    tm: Arc<TaskModel>,
-    cfg: WorkerConfig,
-    zenoh: &ZenohArgs,
-    learner_timeout: Option<Duration>,
-    stop: Arc<AtomicBool>,
-) -> anyhow::Result<WorkerStats> {
-    let bus = Arc::new(Bus::open(zenoh, id)?);
-    let (mut inbox, mut outbox) = actor_links(bus.clone())?;
-    let _watch = match learner_timeout {
-        Some(t) => Some(watch_learner(&bus, t, stop.clone())?),
-        None => None,
-    };
-    let mut worker = RolloutWorker::new(tm, cfg)?;
-    let stats = worker.run(&mut inbox, &mut outbox, &stop)?;
-    drop(inbox);
-    drop(outbox);
-    if let Ok(bus) = Arc::try_unwrap(bus) {
-        bus.close();
+/// Where one actor stands in its run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ActorPlacement {
+    /// Its id, unique within the run (its key is `trgail/<run>/rollout/<id>`).
+    pub id: String,
+    /// Its index: its environments are seeded `env_seed(seed, 1000 + index)`.
+    pub index: usize,
+    /// How far it may run ahead of the learner (`None`: never waits).
+    pub backpressure: Option<Credits>,
+    /// Stop after this many fragments (`None`: until stopped).
+    pub max_fragments: Option<u64>,
+}
+
+impl ActorPlacement {
+    /// The `index`-th actor of an in-process run of `ctx`: id `actor-<index>`, the run's
+    /// backpressure ([`TrainConfig::credits`](crate::config::TrainConfig::credits)).
+    pub fn embedded(ctx: &RunContext, index: usize) -> ActorPlacement {
+        ActorPlacement {
+            id: format!("actor-{index}"),
+            index,
+            backpressure: Some(ctx.cfg.credits()),
+            max_fragments: None,
+        }
     }
-    Ok(stats)
+
+    /// A seed index for an actor known only by its id: a stable hash of the id (FNV-1a),
+    /// so distinct ids get distinct environments.
+    pub fn index_of_id(id: &str) -> usize {
+        let h = id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3));
+        (h % (1 << 20)) as usize
+    }
+}
+
+/// A started actor: session open, policy subscription declared, environments built.
+pub struct ActorRole {
+    id: String,
+    bus: Arc<Bus>,
+    inbox: PolicyInbox,
+    outbox: RolloutOutbox,
+    worker: RolloutWorker,
+    learner_timeout: Option<Duration>,
+}
+
+impl ActorRole {
+    /// Opens the actor's session and builds its `envs_per_actor` environments of `ctx`'s task.
+    pub fn start(ctx: &RunContext, zenoh: &ZenohArgs, placement: ActorPlacement) -> anyhow::Result<ActorRole> {
+        let cfg = &ctx.cfg;
+        let worker = WorkerConfig {
+            n_envs: cfg.envs_per_actor,
+            threads: cfg.threads_per_actor,
+            fragment_steps: cfg.fragment_steps,
+            seed: env_seed(cfg.seed, 1000 + placement.index),
+            backpressure: placement.backpressure,
+            max_fragments: placement.max_fragments,
+        };
+        let bus = Arc::new(Bus::open(zenoh, &placement.id)?);
+        let (inbox, outbox) = actor_links(bus.clone())?;
+        Ok(ActorRole {
+            id: placement.id,
+            bus,
+            inbox,
+            outbox,
+            worker: RolloutWorker::new(ctx.tm.clone(), worker)?,
+            learner_timeout: ctx.timeouts.learner,
+        })
+    }
+}
+
+impl Role for ActorRole {
+    type Summary = WorkerStats;
+
+    /// Steps and publishes until `stop` is set, `max_fragments` are sent, or the learner has
+    /// been gone `learner_timeout` after being seen.
+    fn run(mut self, stop: Arc<AtomicBool>) -> anyhow::Result<WorkerStats> {
+        let _watch = match self.learner_timeout {
+            Some(t) => Some(watch_learner(&self.bus, t, stop.clone())?),
+            None => None,
+        };
+        let stats = self
+            .worker
+            .run(&mut self.inbox, &mut self.outbox, &stop)
+            .map_err(|e| anyhow::anyhow!("actor {}: {e}", self.id))?;
+        drop(self.inbox);
+        drop(self.outbox);
+        if let Ok(bus) = Arc::try_unwrap(self.bus) {
+            bus.close();
+        }
+        Ok(stats)
+    }
 }
 
 /// Sets `stop` once the learner, having been alive, is gone for `timeout`.
@@ -60,4 +126,17 @@ pub fn watch_learner(bus: &Bus, timeout: Duration, stop: Arc<AtomicBool>) -> any
         }
     })?;
     Ok(sub)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ids_give_stable_distinct_indices() {
+        let a = ActorPlacement::index_of_id("actor-a");
+        assert_eq!(a, ActorPlacement::index_of_id("actor-a"));
+        assert_ne!(a, ActorPlacement::index_of_id("actor-b"));
+        assert!(a < 1 << 20);
+    }
 }

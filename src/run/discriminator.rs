@@ -1,6 +1,8 @@
 //! The discriminator role: a [`DiscService`] wired to zenoh, with its checkpoints under
 //! `D/disc/`.
 
+use super::actor::watch_learner;
+use super::{Role, RunContext};
 use crate::config::TrainConfig;
 use crate::transport::{Bus, DiscLink, ZenohArgs};
 use anyhow::Context;
@@ -26,29 +28,16 @@ pub fn disc_config(cfg: &TrainConfig, tm: &TaskModel) -> DiscConfig {
 pub struct DiscRole {
     service: DiscService,
     link: DiscLink,
-    _watch: Option<zenoh::pubsub::Subscriber<()>>,
-    stop: Arc<AtomicBool>,
+    bus: Arc<Bus>,
+    learner_timeout: Option<Duration>,
 }
 
 impl DiscRole {
-    /// Opens the discriminator's session; a fresh discriminator (for the control range of `tm`,
-    /// the model of `cfg.task`) or one resumed from `resume`
-    /// (a checkpoint directory such as `D/disc/latest`). Checkpoints go to `run_dir/disc/`.
-    /// The role stops when `stop` is set and, with `learner_timeout`, once the learner has been
-    /// gone that long (the watch sets `stop`).
-    pub fn start(
-        cfg: &TrainConfig,
-        tm: &TaskModel,
-        zenoh: &ZenohArgs,
-        run_dir: &Path,
-        resume: Option<&Path>,
-        idle_timeout: Duration,
-        learner_timeout: Option<Duration>,
-        stop: Arc<AtomicBool>,
-    ) -> anyhow::Result<DiscRole> {
-        cfg.validate()?;
-        super::check_model(cfg, tm)?;
-        let task = tm.task;
+    /// Opens the discriminator's session; a fresh discriminator (for the control range of
+    /// `ctx`'s task model) or one resumed from `resume` (a checkpoint directory such as
+    /// `D/disc/latest`). Checkpoints go to `D/disc/`.
+    pub fn start(ctx: &RunContext, zenoh: &ZenohArgs, resume: Option<&Path>) -> anyhow::Result<DiscRole> {
+        let (cfg, tm) = (&ctx.cfg, &ctx.tm);
         let disc = match resume {
             Some(dir) => {
                 let d = Discriminator::load_checkpoint(dir).with_context(|| format!("cannot resume the discriminator from {}", dir.display()))?;
@@ -57,26 +46,31 @@ impl DiscRole {
             }
             None => Discriminator::new(disc_config(cfg, tm))?,
         };
-        let dir = run_dir.join("disc");
+        let dir = ctx.run_dir.join("disc");
         std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
         let service = DiscService::new(
             disc,
             DiscServiceConfig {
                 checkpoint_every: cfg.checkpoint_every,
                 checkpoint_dir: Some(dir),
-                ..DiscServiceConfig::new(task.name(), &cfg.disc, idle_timeout)
+                ..DiscServiceConfig::new(tm.task.name(), &cfg.disc, ctx.timeouts.idle)
             },
         );
         let bus = Arc::new(Bus::open(zenoh, "discriminator")?);
-        let watch = match learner_timeout {
-            Some(t) => Some(super::actor::watch_learner(&bus, t, stop.clone())?),
+        Ok(DiscRole { link: DiscLink::new(bus.clone())?, bus, service, learner_timeout: ctx.timeouts.learner })
+    }
+}
+
+impl Role for DiscRole {
+    type Summary = DiscSummary;
+
+    /// Trains until `stop` is set, input stops, or (with a learner timeout) the learner is
+    /// gone; writes the final checkpoint.
+    fn run(mut self, stop: Arc<AtomicBool>) -> anyhow::Result<DiscSummary> {
+        let _watch = match self.learner_timeout {
+            Some(t) => Some(watch_learner(&self.bus, t, stop.clone())?),
             None => None,
         };
-        Ok(DiscRole { link: DiscLink::new(bus)?, service, _watch: watch, stop })
-    }
-
-    /// Trains until the stop flag is set or input stops; writes the final checkpoint.
-    pub fn run(mut self) -> anyhow::Result<DiscSummary> {
-        Ok(self.service.run(&mut self.link, &self.stop)?)
+        Ok(self.service.run(&mut self.link, &stop)?)
     }
 }

@@ -4,6 +4,7 @@
 use super::evaluate::{evaluate, EvalResult};
 use super::monitor::Monitor;
 use super::plot::write_curve;
+use super::{Role, RunContext};
 use crate::config::TrainConfig;
 use crate::policy_file;
 use crate::transport::{Bus, LearnerLink, ZenohArgs};
@@ -13,7 +14,6 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, Mutex, PoisonError};
-use std::time::Duration;
 use trgail_actor::{TaskModel, ACT_DIM, OBS_DIM};
 use trgail_learner::{BcPlan, LearnerService, Ppo, ServiceConfig};
 use trgail_proto::NetSpec;
@@ -88,23 +88,15 @@ impl ActorWatch {
 }
 
 impl LearnerRole {
-    /// Opens the learner's session and prepares the run directory. `tm` is the model of
-    /// `cfg.task` ([`TrainConfig::task_model`]), which the final evaluation steps.
-    pub fn start(
-        cfg: &TrainConfig,
-        tm: Arc<TaskModel>,
-        zenoh: &ZenohArgs,
-        run_dir: &Path,
-        resume: Option<&Path>,
-        progress: bool,
-        idle_timeout: Duration,
-    ) -> anyhow::Result<LearnerRole> {
-        cfg.validate()?;
-        super::check_model(cfg, &tm)?;
+    /// Opens the learner's session and prepares the run directory of `ctx` (config.toml,
+    /// checkpoints/); resumes from the checkpoint directory `resume` if given. The final
+    /// evaluation steps `ctx`'s task model; `progress` draws a progress bar.
+    pub fn start(ctx: &RunContext, zenoh: &ZenohArgs, resume: Option<&Path>, progress: bool) -> anyhow::Result<LearnerRole> {
+        let (run_dir, tm, idle_timeout) = (&ctx.run_dir, ctx.tm.clone(), ctx.timeouts.idle);
         // One seed for the run: the network init and minibatch shuffles follow it too.
         let cfg = &TrainConfig {
-            ppo: trgail_learner::PpoConfig { seed: cfg.seed, ..cfg.ppo.clone() },
-            ..cfg.clone()
+            ppo: trgail_learner::PpoConfig { seed: ctx.cfg.seed, ..ctx.cfg.ppo.clone() },
+            ..ctx.cfg.clone()
         };
         std::fs::create_dir_all(run_dir.join("checkpoints"))
             .with_context(|| format!("cannot create run directory {}", run_dir.display()))?;
@@ -166,10 +158,15 @@ impl LearnerRole {
         })
     }
 
+}
+
+impl Role for LearnerRole {
+    type Summary = serde_json::Value;
+
     /// Trains until the step budget is used (or `stop`), then evaluates the
     /// final and best policies and writes the run's files. Returns summary.json's content.
-    pub fn run(mut self, stop: &AtomicBool) -> anyhow::Result<serde_json::Value> {
-        let summary = self.service.run(&mut self.link, stop)?;
+    fn run(mut self, stop: Arc<AtomicBool>) -> anyhow::Result<serde_json::Value> {
+        let summary = self.service.run(&mut self.link, &stop)?;
         let monitor = self.monitor.lock().unwrap_or_else(PoisonError::into_inner);
         monitor.finish();
         let ckpt = self.run_dir.join("checkpoints");

@@ -49,3 +49,26 @@ pub fn small_config(steps: u64) -> trgail::config::TrainConfig {
         ..Default::default()
     }
 }
+
+/// The context of an in-process test run of `cfg` in `dir`: roles give up after 30 s without
+/// input, and never on the learner (the test stops them).
+pub fn context(cfg: &trgail::config::TrainConfig, dir: &std::path::Path) -> trgail::run::RunContext {
+    let timeouts = trgail::run::Timeouts { idle: Duration::from_secs(30), learner: None };
+    trgail::run::RunContext::new(cfg.clone(), dir, timeouts).expect("a valid test config")
+}
+
+/// The whole embedded training of `cfg` in `dir` (as `trgail train`), resumed from `resume`.
+pub fn embedded(
+    cfg: &trgail::config::TrainConfig,
+    dir: &std::path::Path,
+    resume: Option<&std::path::Path>,
+) -> anyhow::Result<serde_json::Value> {
+    let ctx = trgail::run::RunContext::new(cfg.clone(), dir, trgail::run::Timeouts::embedded())?;
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    trgail::run::embedded::train_embedded(&ctx, resume, false, stop)
+}
+
+/// A test actor: id `id`, seeded as the run's `index`-th actor, no backpressure.
+pub fn placement(id: &str, index: usize) -> trgail::run::actor::ActorPlacement {
+    trgail::run::actor::ActorPlacement { id: id.into(), index, backpressure: None, max_fragments: None }
+}

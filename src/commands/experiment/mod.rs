@@ -15,6 +15,8 @@
 //! `<task>-ppo-seed<S>` for ppo, which uses no demonstrations and so runs once per task
 //! and seed; the table repeats its result in every trajectory column.
 
+use crate::run::embedded::train_embedded;
+use crate::run::{RunContext, Timeouts};
 use crate::cli::PaperArgs;
 use crate::config::{Algo, TrainConfig};
 use anyhow::{bail, Context};
@@ -324,7 +326,8 @@ fn refuse_stale(out: &Path, runs: &[(RunSpec, TrainConfig)], statuses: &[CellSta
 /// Trains one run of the grid into `out/runs/<name>` and writes its cell file.
 fn run_cell(out: &Path, spec: &RunSpec, cfg: &TrainConfig, progress: bool, stop: &Arc<AtomicBool>) -> anyhow::Result<CellRecord> {
     let run_dir = out.join("runs").join(spec.name());
-    let summary = crate::commands::train::train_embedded(cfg, &run_dir, None, progress, stop.clone())?;
+    let ctx = RunContext::new(cfg.clone(), &run_dir, Timeouts::embedded())?;
+    let summary = train_embedded(&ctx, None, progress, stop.clone())?;
     if stop.load(Ordering::SeqCst) {
         bail!("interrupted");
     }

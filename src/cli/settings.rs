@@ -1,0 +1,259 @@
+//! The run-config flags: every flag here overrides one key of a [`TrainConfig`] (the
+//! `--config FILE` or the defaults), and its help names that key and shows the default that
+//! actually runs, read from [`TrainConfig::default`] (never written by hand).
+//!
+//! The flags come in groups so each role takes only what it reads: [`RunArgs`] (config file,
+//! task, model, seed: every role), [`ActorSettings`] (the actors' shape), [`DemoArgs`]
+//! (demonstrations), [`AlgoArgs`] (algorithm, reward, budget, PPO, BC), [`DiscArgs`] (the
+//! discriminator). [`TrainOverrides`] is all of them, for `train`, `learner` and
+//! `discriminator`.
+
+use super::parse_task;
+use crate::config::{Algo, TrainConfig};
+use clap::Args;
+use std::path::PathBuf;
+use std::sync::OnceLock;
+use trgail_actor::Task;
+use trgail_learner::{IlSchedule, Psi, RewardKind};
+
+/// The default of the dotted config key `key` (`steps`, `imitation.w_il`) as the help shows
+/// it: strings bare, everything else as TOML writes it; `None` for a key that is unset by
+/// default (or unknown).
+pub fn config_default(key: &str) -> Option<String> {
+    static DEFAULTS: OnceLock<toml::Value> = OnceLock::new();
+    let table = DEFAULTS.get_or_init(|| {
+        toml::Value::try_from(TrainConfig::default()).expect("the default config serializes")
+    });
+    let value = key.split('.').try_fold(table, |v, k| v.get(k))?;
+    Some(match value {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    })
+}
+
+/// `text` followed by `[config KEY; default: VALUE]` (or `default: unset, UNSET` when the key
+/// has no default value): the help of a flag that overrides `key`.
+pub fn help_for(text: &str, key: &str, unset: &str) -> String {
+    match config_default(key) {
+        Some(v) => format!("{text} [config {key}; default: {v}]"),
+        None => format!("{text} [config {key}; default: unset, {unset}]"),
+    }
+}
+
+/// `help_for` of a key that always has a default.
+fn h(text: &str, key: &str) -> String {
+    help_for(text, key, "")
+}
+
+/// Sets `slot` when the flag was given.
+fn set<T: Clone>(slot: &mut T, v: &Option<T>) {
+    if let Some(v) = v {
+        *slot = v.clone();
+    }
+}
+
+/// The config file and the settings every role reads.
+#[derive(Debug, Clone, Args, Default)]
+pub struct RunArgs {
+    /// TOML config file (e.g. a previous run's D/config.toml); the flags below override it.
+    /// Without it, the defaults shown in this help apply.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    #[arg(long, value_parser = parse_task, help = h("Task: pusher, striker or thrower.", "task"))]
+    pub task: Option<Task>,
+    #[arg(long, value_name = "PATH", help = help_for("An MJCF file to load instead of the embedded model (it must have the task's body and joint names).", "model", "the embedded model"))]
+    pub model: Option<PathBuf>,
+    #[arg(long, help = h("Base seed (envs, actions, network init).", "seed"))]
+    pub seed: Option<u64>,
+}
+
+impl RunArgs {
+    /// The config file (or the defaults) with these flags applied. Not validated yet: the
+    /// other groups apply first.
+    pub fn load(&self) -> anyhow::Result<TrainConfig> {
+        let mut c = match &self.config {
+            Some(p) => TrainConfig::from_file(p)?,
+            None => TrainConfig::default(),
+        };
+        if let Some(t) = self.task {
+            c.task = t.name().to_string();
+        }
+        if let Some(m) = &self.model {
+            c.model = Some(m.clone());
+        }
+        set(&mut c.seed, &self.seed);
+        Ok(c)
+    }
+}
+
+/// The actors' shape: how many, how wide, how far ahead of the learner.
+#[derive(Debug, Clone, Args, Default)]
+pub struct ActorSettings {
+    #[arg(long, help = h("Actors in the run (threads of `train`; processes otherwise). With --steps-per-update 0 the learner takes one fragment from each per update.", "actors"))]
+    pub actors: Option<usize>,
+    #[arg(long, visible_alias = "envs", help = h("Environments per actor.", "envs_per_actor"))]
+    pub envs_per_actor: Option<usize>,
+    #[arg(long, visible_alias = "threads", help = h("Threads stepping each actor's environments.", "threads_per_actor"))]
+    pub threads_per_actor: Option<usize>,
+    #[arg(long, help = h("Steps per rollout fragment, per env.", "fragment_steps"))]
+    pub fragment_steps: Option<usize>,
+    #[arg(long, help = h("Accept fragments at most this many policy versions old; 0 = synchronous.", "max_policy_lag"))]
+    pub max_policy_lag: Option<u64>,
+}
+
+impl ActorSettings {
+    /// Applies the given flags to `c`.
+    pub fn apply(&self, c: &mut TrainConfig) {
+        set(&mut c.actors, &self.actors);
+        set(&mut c.envs_per_actor, &self.envs_per_actor);
+        set(&mut c.threads_per_actor, &self.threads_per_actor);
+        set(&mut c.fragment_steps, &self.fragment_steps);
+        set(&mut c.max_policy_lag, &self.max_policy_lag);
+    }
+}
+
+/// Which demonstrations.
+#[derive(Debug, Clone, Args, Default)]
+pub struct DemoArgs {
+    #[arg(long, value_name = "FILE", help = help_for("Demonstrations (MCAP of ExpertBatch, e.g. from `trgail expert record`).", "demos", "the shipped demos of the task"))]
+    pub demos: Option<PathBuf>,
+    #[arg(long, value_name = "K", help = h("Use the first K demonstration trajectories.", "trajectories"))]
+    pub trajectories: Option<usize>,
+}
+
+impl DemoArgs {
+    /// Applies the given flags to `c`.
+    pub fn apply(&self, c: &mut TrainConfig) {
+        if let Some(d) = &self.demos {
+            c.demos = Some(d.clone());
+        }
+        set(&mut c.trajectories, &self.trajectories);
+    }
+}
+
+/// The algorithm, its reward and budget, and the learner's hyper-parameters.
+#[derive(Debug, Clone, Args, Default)]
+pub struct AlgoArgs {
+    #[arg(long, value_parser = |s: &str| s.parse::<Algo>(), help = h("Algorithm: trgail (task + imitation reward), gail (imitation only), ppo (task reward only), bc (behaviour cloning), bc+ppo (BC, then PPO).", "algo"))]
+    pub algo: Option<Algo>,
+    #[arg(long, value_parser = |s: &str| s.parse::<RewardKind>(), help = h("The environment reward used as r_task: task (binary achievement, the paper's) or dense (shaped; for training experts with --algo ppo).", "reward"))]
+    pub reward: Option<RewardKind>,
+    #[arg(long, help = h("Weight of the task reward.", "imitation.w_task"))]
+    pub w_task: Option<f64>,
+    #[arg(long, help = h("Weight of the imitation reward ψ(D) (the paper's is 1).", "imitation.w_il"))]
+    pub w_il: Option<f64>,
+    #[arg(long, value_name = "SCHEDULE", help = h("How w_il changes: constant, linear:END (to END at the end of the run) or adaptive (w_il·(1 − task success rate)).", "imitation.schedule"))]
+    pub il_schedule: Option<IlSchedule>,
+    #[arg(long, help = h("ψ of D: log-d (the paper's log D), neg-log-1m-d (−log(1−D)) or logit.", "imitation.psi"))]
+    pub psi: Option<Psi>,
+    #[arg(long, help = h("Behaviour-cloning gradient steps (bc, bc+ppo).", "bc.steps"))]
+    pub bc_steps: Option<usize>,
+    #[arg(long, help = h("Env steps to consume in total.", "steps"))]
+    pub steps: Option<u64>,
+    #[arg(long, help = h("Samples per PPO update; 0 = one fragment per actor.", "steps_per_update"))]
+    pub steps_per_update: Option<usize>,
+    #[arg(long, help = h("Checkpoint every this many updates; 0 = only at the end.", "checkpoint_every"))]
+    pub checkpoint_every: Option<u64>,
+    #[arg(long, help = h("Episodes of the final deterministic evaluation.", "eval_episodes"))]
+    pub eval_episodes: Option<usize>,
+    #[arg(long, help = h("PPO learning rate (annealed linearly to 0).", "ppo.learning_rate"))]
+    pub lr: Option<f64>,
+    #[arg(long, help = h("PPO entropy coefficient.", "ppo.ent_coef"))]
+    pub ent_coef: Option<f64>,
+}
+
+impl AlgoArgs {
+    /// Applies the given flags to `c`.
+    pub fn apply(&self, c: &mut TrainConfig) {
+        set(&mut c.algo, &self.algo);
+        set(&mut c.reward, &self.reward);
+        set(&mut c.imitation.w_task, &self.w_task);
+        set(&mut c.imitation.w_il, &self.w_il);
+        set(&mut c.imitation.schedule, &self.il_schedule);
+        set(&mut c.imitation.psi, &self.psi);
+        set(&mut c.bc.steps, &self.bc_steps);
+        set(&mut c.steps, &self.steps);
+        set(&mut c.steps_per_update, &self.steps_per_update);
+        set(&mut c.checkpoint_every, &self.checkpoint_every);
+        set(&mut c.eval_episodes, &self.eval_episodes);
+        set(&mut c.ppo.learning_rate, &self.lr);
+        set(&mut c.ppo.ent_coef, &self.ent_coef);
+    }
+}
+
+/// The discriminator's settings (trgail, gail).
+#[derive(Debug, Clone, Args, Default)]
+pub struct DiscArgs {
+    #[arg(long, help = h("Discriminator learning rate.", "disc.lr"))]
+    pub disc_lr: Option<f64>,
+    #[arg(long, help = h("Discriminator rows per training step (half expert, half agent).", "disc.batch"))]
+    pub disc_batch: Option<usize>,
+    #[arg(long, help = h("One discriminator training step per this many new agent transitions.", "disc.samples_per_step"))]
+    pub disc_samples_per_step: Option<usize>,
+    #[arg(long, help = h("Most recent agent transitions the discriminator trains on.", "disc.agent_replay"))]
+    pub disc_agent_replay: Option<usize>,
+    #[arg(long, help = h("Discriminator gradient-penalty weight (0 = off).", "disc.grad_penalty"))]
+    pub grad_penalty: Option<f64>,
+    #[arg(long, help = h("Discriminator entropy-bonus weight (0 = off).", "disc.entropy_bonus"))]
+    pub disc_entropy: Option<f64>,
+    #[arg(long, visible_alias = "publish-every", help = h("Publish a discriminator snapshot every this many training steps.", "disc.publish_every"))]
+    pub disc_publish_every: Option<u64>,
+}
+
+impl DiscArgs {
+    /// Applies the given flags to `c`.
+    pub fn apply(&self, c: &mut TrainConfig) {
+        let d = &mut c.disc;
+        set(&mut d.lr, &self.disc_lr);
+        set(&mut d.batch, &self.disc_batch);
+        set(&mut d.samples_per_step, &self.disc_samples_per_step);
+        set(&mut d.agent_replay, &self.disc_agent_replay);
+        set(&mut d.grad_penalty, &self.grad_penalty);
+        set(&mut d.entropy_bonus, &self.disc_entropy);
+        set(&mut d.publish_every, &self.disc_publish_every);
+    }
+}
+
+/// Every run-config flag: what `train`, `learner` and `discriminator` take.
+#[derive(Debug, Clone, Args, Default)]
+pub struct TrainOverrides {
+    #[command(flatten)]
+    pub run: RunArgs,
+    #[command(flatten)]
+    pub actor: ActorSettings,
+    #[command(flatten)]
+    pub demos: DemoArgs,
+    #[command(flatten)]
+    pub algo: AlgoArgs,
+    #[command(flatten)]
+    pub disc: DiscArgs,
+}
+
+impl TrainOverrides {
+    /// The config file (or defaults) with every given flag applied, validated.
+    pub fn resolve(&self) -> anyhow::Result<TrainConfig> {
+        let mut c = self.run.load()?;
+        self.actor.apply(&mut c);
+        self.demos.apply(&mut c);
+        self.algo.apply(&mut c);
+        self.disc.apply(&mut c);
+        c.validate()?;
+        Ok(c)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_come_from_the_config() {
+        assert_eq!(config_default("steps").as_deref(), Some("1000000"));
+        assert_eq!(config_default("algo").as_deref(), Some("trgail"));
+        assert_eq!(config_default("imitation.w_il").as_deref(), Some("0.1"));
+        assert_eq!(config_default("disc.publish_every").as_deref(), Some("2"));
+        assert_eq!(config_default("demos"), None);
+        assert_eq!(config_default("no.such.key"), None);
+        assert_eq!(h("Env steps.", "steps"), "Env steps. [config steps; default: 1000000]");
+    }
+}

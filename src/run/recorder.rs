@@ -1,0 +1,126 @@
+//! The recorder role: every sample under the run's key prefix (`trgail/<run>/**`) into one
+//! MCAP log ([`LogWriter`]), a chunk flushed at least every [`FLUSH_EVERY`] so a killed
+//! recorder loses at most that much.
+
+use super::Role;
+use crate::config::TrainConfig;
+use crate::record::LogWriter;
+use crate::transport::{Bus, ZenohArgs};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+use trgail_proto::now_ns;
+
+/// Longest time between two chunk flushes of the recorder.
+pub const FLUSH_EVERY: Duration = Duration::from_millis(500);
+
+/// What a recording did.
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct RecordStats {
+    /// The log file's name (relative to the run directory when recorded by `train`).
+    pub file: String,
+    /// Samples written (not counting JSON mirrors).
+    pub messages: u64,
+    /// JSON mirror messages written.
+    pub mirrors: u64,
+    /// Payload bytes written (uncompressed).
+    pub bytes: u64,
+    /// Channels created.
+    pub channels: u64,
+    /// Chunk flushes.
+    pub flushes: u64,
+    /// Seconds recorded.
+    pub seconds: f64,
+}
+
+/// A sample as the subscription hands it over: key, payload, receive time (ns).
+type Sample = (String, Vec<u8>, u64);
+
+/// A started recorder: file created, subscription declared (it sees everything published
+/// from now on).
+pub struct RecorderRole {
+    writer: LogWriter,
+    bus: Bus,
+    sub: zenoh::pubsub::Subscriber<()>,
+    rx: Receiver<Sample>,
+    file: PathBuf,
+    /// Stop by itself after this long (`trgail record --seconds`).
+    pub deadline: Option<Duration>,
+}
+
+impl RecorderRole {
+    /// Creates `out` and subscribes to the run's whole key space. With `cfg`, the run's
+    /// settings go into the file's metadata.
+    pub fn start(zenoh: &ZenohArgs, out: &Path, cfg: Option<&TrainConfig>) -> anyhow::Result<RecorderRole> {
+        let mut writer = LogWriter::create(out)?;
+        if let Some(cfg) = cfg {
+            writer.write_run_metadata(cfg)?;
+        }
+        let bus = Bus::open(zenoh, "recorder")?;
+        // Bounded: if the disk cannot keep up, zenoh's callback blocks and
+        // backpressure (congestion control Block) slows the publishers, nothing is dropped.
+        let (tx, rx) = sync_channel::<Sample>(4096);
+        let sub = bus.subscribe_raw(&bus.keys().all(), move |key, bytes, _ts| {
+            let _ = tx.send((key.to_string(), bytes, now_ns()));
+        })?;
+        Ok(RecorderRole { writer, bus, sub, rx, file: out.to_path_buf(), deadline: None })
+    }
+}
+
+impl Role for RecorderRole {
+    type Summary = RecordStats;
+
+    /// Writes every sample until `stop` is set (or the deadline passes), then what already
+    /// arrived, and finishes the file with its summary section.
+    fn run(mut self, stop: Arc<AtomicBool>) -> anyhow::Result<RecordStats> {
+        let start = Instant::now();
+        let deadline = self.deadline.map(|d| start + d);
+        let mut last_flush = Instant::now();
+        let mut dirty = false;
+        let mut result = Ok(());
+        while !stop.load(Ordering::Relaxed) && !deadline.is_some_and(|d| Instant::now() >= d) {
+            match self.rx.recv_timeout(Duration::from_millis(50)) {
+                Ok((key, bytes, t)) => {
+                    if let Err(e) = self.writer.write_sample(&key, &bytes, t) {
+                        result = Err(e);
+                        break;
+                    }
+                    dirty = true;
+                }
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => break,
+            }
+            if dirty && last_flush.elapsed() >= FLUSH_EVERY {
+                if let Err(e) = self.writer.flush() {
+                    result = Err(e);
+                    break;
+                }
+                dirty = false;
+                last_flush = Instant::now();
+            }
+        }
+        drop(self.sub);
+        // What already arrived is written too.
+        while let Ok((key, bytes, t)) = self.rx.try_recv() {
+            if result.is_ok() {
+                result = self.writer.write_sample(&key, &bytes, t);
+            }
+        }
+        self.bus.close();
+        let w = self.writer.finish()?;
+        result?;
+        let file = self.file.file_name().map_or_else(|| self.file.display().to_string(), |f| f.to_string_lossy().into_owned());
+        Ok(RecordStats {
+            file,
+            messages: w.messages,
+            mirrors: w.mirrors,
+            bytes: w.bytes,
+            channels: w.channels,
+            flushes: w.flushes,
+            seconds: start.elapsed().as_secs_f64(),
+        })
+    }
+}
