@@ -13,7 +13,7 @@ mod env;
 mod error;
 mod mailbox;
 pub mod mujoco;
-pub mod rollout;
+pub mod eval;
 pub mod tasks;
 mod vec_env;
 pub mod worker;

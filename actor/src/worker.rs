@@ -13,7 +13,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use trgail_nets::InferencePolicy;
-use trgail_proto::{EpisodeSummary, Header, PolicySnapshot, RolloutFragment};
+use trgail_proto::{EpisodeSummary, Header, PolicySnapshot, RolloutFragment, SendError};
 
 /// Where policy snapshots come from.
 pub trait PolicySource {
@@ -26,9 +26,9 @@ pub trait RolloutSink {
     /// A header for the next outgoing message (run, sender, sequence, time).
     fn header(&mut self) -> Header;
     /// Delivers one fragment.
-    fn fragment(&mut self, fragment: RolloutFragment) -> Result<(), String>;
+    fn fragment(&mut self, fragment: RolloutFragment) -> Result<(), SendError>;
     /// Delivers one episode summary.
-    fn episode(&mut self, summary: EpisodeSummary) -> Result<(), String>;
+    fn episode(&mut self, summary: EpisodeSummary) -> Result<(), SendError>;
 }
 
 /// Settings of one worker.
@@ -84,7 +84,7 @@ pub enum WorkerError {
     Policy(String),
     /// The sink refused output.
     #[error("cannot deliver rollout output: {0}")]
-    Sink(String),
+    Sink(#[from] SendError),
 }
 
 /// What a finished worker did.
@@ -151,7 +151,7 @@ impl RolloutWorker {
         while !stop.load(Ordering::Relaxed) {
             let fragment = self.collect(&policy, sink)?;
             let t = Instant::now();
-            sink.fragment(fragment).map_err(WorkerError::Sink)?;
+            sink.fragment(fragment)?;
             self.stats.send_s += t.elapsed().as_secs_f64();
             self.stats.fragments += 1;
             if self.cfg.max_fragments.is_some_and(|m| self.stats.fragments >= m) {
@@ -269,7 +269,7 @@ impl RolloutWorker {
                     length: ep.length,
                     success: ep.score > 0,
                 };
-                sink.episode(summary).map_err(WorkerError::Sink)?;
+                sink.episode(summary)?;
             }
         }
         f.next_obs = self.obs.clone();
@@ -325,12 +325,12 @@ mod tests {
             self.seq += 1;
             Header::new("t", "actor-0", self.seq)
         }
-        fn fragment(&mut self, f: RolloutFragment) -> Result<(), String> {
-            trgail_proto::encode(&f).map_err(|e| e.to_string())?;
+        fn fragment(&mut self, f: RolloutFragment) -> Result<(), SendError> {
+            trgail_proto::encode(&f)?;
             self.fragments.push(f);
             Ok(())
         }
-        fn episode(&mut self, e: EpisodeSummary) -> Result<(), String> {
+        fn episode(&mut self, e: EpisodeSummary) -> Result<(), SendError> {
             self.episodes.push(e);
             Ok(())
         }

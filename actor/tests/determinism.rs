@@ -3,7 +3,7 @@
 //! auto-reset keeps the final observation.
 
 use std::sync::Arc;
-use trgail_actor::rollout::{BatchPolicy, ScriptedPolicy};
+use trgail_actor::eval::{BatchPolicy, ScriptedPolicy};
 use trgail_actor::{ArmEnv, Task, TaskModel, VecEnv, ACT_DIM, EPISODE_STEPS, OBS_DIM};
 
 /// Observations and rewards of 3 episodes of random actions, as raw bits.

@@ -2,6 +2,7 @@
 
 use thiserror::Error;
 use trgail_nets::{CheckpointError, NetError};
+use trgail_proto::SendError;
 
 /// A discriminator call was refused or a tensor op failed. Nothing is half-applied: a refused
 /// call leaves the discriminator as it was, except where a variant says otherwise.
@@ -48,5 +49,5 @@ pub enum DiscError {
     Checkpoint(#[from] CheckpointError),
     /// The transport refused to carry a message (from a [`DiscIo`](crate::DiscIo)).
     #[error("transport: {0}")]
-    Transport(String),
+    Transport(#[from] SendError),
 }

@@ -26,7 +26,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use serde::Serialize;
-use trgail_proto::{DiscMetrics, DiscriminatorSnapshot, ExpertBatch, Header, RolloutFragment};
+use trgail_proto::{DiscMetrics, DiscriminatorSnapshot, ExpertBatch, Header, RolloutFragment, SendError};
 
 use crate::error::DiscError;
 use crate::settings::DiscSettings;
@@ -64,7 +64,7 @@ pub trait DiscIo {
     /// A header for an outgoing message.
     fn header(&mut self) -> Header;
     /// Publishes a discriminator snapshot (also to late joiners).
-    fn publish(&mut self, snap: DiscriminatorSnapshot) -> Result<(), String>;
+    fn publish(&mut self, snap: DiscriminatorSnapshot) -> Result<(), SendError>;
     /// Receives every metrics report.
     fn report(&mut self, m: &DiscMetrics);
 }
@@ -409,7 +409,7 @@ impl DiscService {
 
     fn publish(&mut self, io: &mut dyn DiscIo) -> Result<(), DiscError> {
         let snap = self.disc.snapshot(io.header())?;
-        io.publish(snap).map_err(DiscError::Transport)?;
+        io.publish(snap)?;
         self.publishes += 1;
         self.last_published = Some(self.disc.version());
         Ok(())
@@ -480,7 +480,7 @@ mod tests {
             Header::new("run", "disc", self.seq)
         }
 
-        fn publish(&mut self, snap: DiscriminatorSnapshot) -> Result<(), String> {
+        fn publish(&mut self, snap: DiscriminatorSnapshot) -> Result<(), SendError> {
             self.published.push(snap);
             Ok(())
         }

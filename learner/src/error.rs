@@ -2,7 +2,7 @@
 
 use thiserror::Error;
 use trgail_nets::{CheckpointError, NetError};
-use trgail_proto::ValidationError;
+use trgail_proto::{SendError, ValidationError};
 
 /// A learner call failed. Nothing is half-applied: an update that fails leaves the networks,
 /// optimizer and normalizers as they were, except where a variant says otherwise.
@@ -74,12 +74,24 @@ pub enum LearnerError {
     /// service running, with the expert stream?).
     #[error("the imitation reward needs a discriminator snapshot and none has arrived: is the discriminator (and the expert stream) running?")]
     NoDiscriminator,
-    /// The discriminator snapshot could not score a fragment.
+    /// A discriminator snapshot did not load, or could not score a fragment.
     #[error("discriminator: {0}")]
-    Discriminator(String),
+    Discriminator(#[source] NetError),
+    /// A discriminator snapshot is for other dimensions than the policy's.
+    #[error("discriminator for obs {disc_obs} act {disc_act}, the policy has obs {obs} act {act}")]
+    DiscriminatorDims {
+        /// The snapshot's observation width.
+        disc_obs: u32,
+        /// The snapshot's action width.
+        disc_act: u32,
+        /// The policy's observation width.
+        obs: u32,
+        /// The policy's action width.
+        act: u32,
+    },
     /// The transport refused to carry a message (from a [`LearnerIo`](crate::LearnerIo)).
     #[error("transport: {0}")]
-    Transport(String),
+    Transport(#[from] SendError),
     /// Behaviour-cloning demonstrations are unusable: empty, shaped unlike the learner's
     /// observation and action widths, or holding NaN or infinite values.
     #[error("demonstrations: {reason}")]

@@ -189,17 +189,19 @@ impl RewardComposer {
 
     /// Takes a discriminator snapshot if it is newer than the one held; a snapshot that does
     /// not load (or does not fit `obs_dim`/`act_dim`) is refused and the old one kept.
-    pub fn offer(&mut self, snap: &DiscriminatorSnapshot, obs_dim: u32, act_dim: u32) -> Result<bool, String> {
+    pub fn offer(&mut self, snap: &DiscriminatorSnapshot, obs_dim: u32, act_dim: u32) -> Result<bool, LearnerError> {
         if self.scorer.as_ref().is_some_and(|s| s.version() >= snap.version) {
             return Ok(false);
         }
         if snap.obs_dim != obs_dim || snap.act_dim != act_dim {
-            return Err(format!(
-                "discriminator for obs {} act {}, the policy has obs {obs_dim} act {act_dim}",
-                snap.obs_dim, snap.act_dim
-            ));
+            return Err(LearnerError::DiscriminatorDims {
+                disc_obs: snap.obs_dim,
+                disc_act: snap.act_dim,
+                obs: obs_dim,
+                act: act_dim,
+            });
         }
-        let scorer = DiscScorer::from_snapshot(snap).map_err(|e| e.to_string())?;
+        let scorer = DiscScorer::from_snapshot(snap).map_err(LearnerError::Discriminator)?;
         self.scorer = Some(scorer);
         Ok(true)
     }
@@ -231,7 +233,7 @@ impl RewardComposer {
                 RewardKind::Task => &f.task_reward,
             };
             let logits = match scorer {
-                Some(s) => s.logits(&f.obs, &f.action).map_err(|e| LearnerError::Discriminator(e.to_string()))?,
+                Some(s) => s.logits(&f.obs, &f.action).map_err(LearnerError::Discriminator)?,
                 None => Vec::new(),
             };
             let mut rewards = Vec::with_capacity(r_task.len());

@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
-use trgail_proto::{DiscriminatorSnapshot, Header, PolicySnapshot, RolloutFragment};
+use trgail_proto::{DiscriminatorSnapshot, Header, PolicySnapshot, RolloutFragment, SendError};
 
 /// What arrives at the learner.
 // A fragment moves once per arrival; boxing it would add an allocation for nothing.
@@ -36,7 +36,7 @@ pub trait LearnerIo {
     /// A header for an outgoing message.
     fn header(&mut self) -> Header;
     /// Publishes a policy snapshot (also to late joiners).
-    fn publish_snapshot(&mut self, snapshot: PolicySnapshot) -> Result<(), String>;
+    fn publish_snapshot(&mut self, snapshot: PolicySnapshot) -> Result<(), SendError>;
     /// Receives the report of every update.
     fn report(&mut self, report: &UpdateReport);
     /// The newest discriminator snapshot that arrived since the last call, if any (for the
@@ -286,8 +286,8 @@ impl LearnerService {
         while let Some(snap) = io.poll_disc() {
             let spec = self.ppo.spec();
             let (od, ad) = (spec.obs_dim, spec.act_dim);
-            if let Err(reason) = self.composer.offer(&snap, od, ad) {
-                self.reject(snap.header.sender.clone(), &reason);
+            if let Err(e) = self.composer.offer(&snap, od, ad) {
+                self.reject(snap.header.sender.clone(), &e.to_string());
             }
         }
     }
@@ -346,7 +346,7 @@ impl LearnerService {
 
     fn publish(&mut self, io: &mut dyn LearnerIo) -> Result<(), LearnerError> {
         let snap = self.ppo.snapshot(io.header())?;
-        io.publish_snapshot(snap).map_err(LearnerError::Transport)
+        Ok(io.publish_snapshot(snap)?)
     }
 
     /// Shape and version checks beyond the codec's own validation.

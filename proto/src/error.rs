@@ -268,3 +268,23 @@ pub enum DecodeError {
         source: ValidationError,
     },
 }
+
+/// A message could not be sent: encoding refused it, or the transport did. The seams every
+/// role publishes through (`RolloutSink`, `LearnerIo`, `DiscIo`) return it.
+#[derive(Debug, Error)]
+#[non_exhaustive]
+pub enum SendError {
+    /// Encoding refused the message (invalid, or too large).
+    #[error(transparent)]
+    Encode(#[from] EncodeError),
+    /// The transport refused to carry it.
+    #[error("cannot publish {message} on {key}: {reason}")]
+    Transport {
+        /// [`Message::NAME`](crate::Message::NAME) of the type.
+        message: &'static str,
+        /// The key it was published on.
+        key: String,
+        /// The transport's error.
+        reason: String,
+    },
+}

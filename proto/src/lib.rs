@@ -85,7 +85,7 @@ mod validate;
 
 pub use codec::{decode, decode_any, encode, peek_kind, MAGIC, MAX_BODY_BYTES, PREFIX_LEN};
 pub use episode::EpisodeSummary;
-pub use error::{DecodeError, EncodeError, KeyError, ValidationError};
+pub use error::{DecodeError, EncodeError, KeyError, SendError, ValidationError};
 pub use fragment::{
     FragmentDims, RolloutFragment, MAX_ACT_DIM, MAX_N_ENVS, MAX_OBS_DIM, MAX_STEPS, MAX_TRANSITIONS,
 };

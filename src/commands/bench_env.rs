@@ -22,7 +22,7 @@ use serde_json::json;
 use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 use trgail_actor::mujoco::Data;
-use trgail_actor::rollout::{BatchPolicy, ScriptedPolicy};
+use trgail_actor::eval::{BatchPolicy, ScriptedPolicy};
 use trgail_actor::{TaskModel, VecEnv, ACT_DIM, EPISODE_STEPS, FRAME_SKIP};
 
 /// Length of one measuring round; the loops alternate round by round so

@@ -23,7 +23,7 @@ use serde_json::json;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use trgail_actor::rollout::{BatchPolicy, SnapshotPolicy};
+use trgail_actor::eval::{BatchPolicy, SnapshotPolicy};
 use trgail_actor::{env_seed, TaskModel, VecEnv, ACT_DIM, OBS_DIM};
 use trgail_learner::Ppo;
 use trgail_nets::InferencePolicy;

@@ -3,7 +3,7 @@
 use super::{load_task, print_json};
 use crate::cli::{EnvInfoArgs, RolloutArgs, ScriptedKind};
 use serde_json::json;
-use trgail_actor::rollout::{run_episodes, ScriptedPolicy};
+use trgail_actor::eval::{run_episodes, ScriptedPolicy};
 use trgail_actor::tasks::ARM_JOINTS;
 use trgail_actor::{ACT_DIM, EPISODE_STEPS, FRAME_SKIP, OBS_DIM};
 

@@ -4,7 +4,7 @@ use super::eval::load_policy_with_meta;
 use super::load_task;
 use crate::cli::ExpertRecordArgs;
 use crate::demos;
-use trgail_actor::rollout::{BatchPolicy, SnapshotPolicy};
+use trgail_actor::eval::{BatchPolicy, SnapshotPolicy};
 use trgail_actor::{VecEnv, ACT_DIM, OBS_DIM};
 use trgail_nets::InferencePolicy;
 use trgail_proto::{ExpertBatch, Header};

@@ -2,7 +2,7 @@
 
 use serde::Serialize;
 use std::sync::Arc;
-use trgail_actor::rollout::{run_episodes, SnapshotPolicy};
+use trgail_actor::eval::{run_episodes, SnapshotPolicy};
 use trgail_actor::TaskModel;
 use trgail_nets::InferencePolicy;
 use trgail_proto::PolicySnapshot;

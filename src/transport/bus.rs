@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{channel, Receiver};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Duration;
-use trgail_proto::{decode, encode, DecodeError, Header, Keys, Message};
+use trgail_proto::{decode, encode, DecodeError, Header, Keys, Message, SendError};
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::qos::CongestionControl;
@@ -51,8 +51,8 @@ impl LatestPublisher {
     }
 
     /// Publishes `msg` and keeps its bytes for late joiners; returns them.
-    pub fn put<M: Message>(&self, bus: &Bus, msg: &M) -> Result<Arc<Vec<u8>>, String> {
-        let bytes = bus.put(&self.publisher, msg).map_err(|e| format!("{e:#}"))?;
+    pub fn put<M: Message>(&self, bus: &Bus, msg: &M) -> Result<Arc<Vec<u8>>, SendError> {
+        let bytes = bus.put(&self.publisher, msg)?;
         *self.latest.lock().unwrap_or_else(PoisonError::into_inner) = Some(bytes.clone());
         Ok(bytes)
     }
@@ -116,12 +116,13 @@ impl Bus {
     }
 
     /// Encodes (validating) and publishes `msg`; returns the bytes sent.
-    pub fn put<M: Message>(&self, publisher: &Publisher<'_>, msg: &M) -> anyhow::Result<Arc<Vec<u8>>> {
-        let bytes = Arc::new(encode(msg).with_context(|| format!("encode {}", M::NAME))?);
-        publisher
-            .put(bytes.as_ref().clone())
-            .wait()
-            .map_err(|e| anyhow::anyhow!("publish {} on {}: {e}", M::NAME, publisher.key_expr()))?;
+    pub fn put<M: Message>(&self, publisher: &Publisher<'_>, msg: &M) -> Result<Arc<Vec<u8>>, SendError> {
+        let bytes = Arc::new(encode(msg)?);
+        publisher.put(bytes.as_ref().clone()).wait().map_err(|e| SendError::Transport {
+            message: M::NAME,
+            key: publisher.key_expr().to_string(),
+            reason: e.to_string(),
+        })?;
         Ok(bytes)
     }
 

@@ -8,12 +8,14 @@
 
 mod args;
 mod bus;
-mod imitation;
+mod disc_link;
+mod expert_server;
 mod inbox;
 mod roles;
 
 pub use args::{free_port, ZenohArgs};
 pub use bus::{Bus, Incoming, LatestPublisher, LatestSlot, SharedSet};
-pub use imitation::{DiscLink, ExpertServer};
+pub use disc_link::DiscLink;
+pub use expert_server::ExpertServer;
 pub use inbox::{FetchPolicy, SnapshotInbox, Versioned};
 pub use roles::{actor_links, LearnerLink, PolicyInbox, ReportHook, RolloutOutbox};

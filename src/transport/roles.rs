@@ -7,7 +7,7 @@ use std::sync::Arc;
 use std::time::Duration;
 use trgail_actor::{PolicySource, RolloutSink};
 use trgail_learner::{LearnerIo, UpdateReport};
-use trgail_proto::{DiscriminatorSnapshot, EpisodeSummary, Header, PolicySnapshot, RolloutFragment};
+use trgail_proto::{DiscriminatorSnapshot, EpisodeSummary, Header, PolicySnapshot, RolloutFragment, SendError};
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::{Publisher, Subscriber};
 
@@ -52,12 +52,12 @@ impl RolloutSink for RolloutOutbox {
         self.bus.header()
     }
 
-    fn fragment(&mut self, fragment: RolloutFragment) -> Result<(), String> {
-        self.bus.put(&self.fragments, &fragment).map(drop).map_err(|e| format!("{e:#}"))
+    fn fragment(&mut self, fragment: RolloutFragment) -> Result<(), SendError> {
+        self.bus.put(&self.fragments, &fragment).map(drop)
     }
 
-    fn episode(&mut self, summary: EpisodeSummary) -> Result<(), String> {
-        self.bus.put(&self.episodes, &summary).map(drop).map_err(|e| format!("{e:#}"))
+    fn episode(&mut self, summary: EpisodeSummary) -> Result<(), SendError> {
+        self.bus.put(&self.episodes, &summary).map(drop)
     }
 }
 
@@ -114,7 +114,7 @@ impl LearnerIo for LearnerLink {
         self.bus.header()
     }
 
-    fn publish_snapshot(&mut self, snapshot: PolicySnapshot) -> Result<(), String> {
+    fn publish_snapshot(&mut self, snapshot: PolicySnapshot) -> Result<(), SendError> {
         self.policy.put(&self.bus, &snapshot).map(drop)
     }
 

@@ -3,11 +3,11 @@
 //! specifies (its §10 decisions: Gymnasium-style body-origin observations,
 //! rewards after the physics step, Striker's goal fixed in place).
 
-mod bindings;
+mod task_model;
 mod reset;
 pub mod reward;
 
-pub use bindings::{GoalPlacement, TaskModel};
+pub use task_model::{GoalPlacement, TaskModel};
 pub use reset::randomize as randomize_start;
 
 use crate::EnvError;

@@ -1,19 +1,15 @@
-//! The discriminator's and the expert stream's transport, over a [`Bus`].
-//!
-//! - [`DiscLink`]: the discriminator's side: agent fragments and expert batches merged into one
-//!   channel, snapshots out (and served to a late-joining learner), metrics out.
-//! - [`ExpertServer`]: publishes demonstration batches on the expert key and answers every
-//!   query with all of them, so a discriminator that joins late still gets every batch.
+//! [`DiscLink`]: the discriminator's transport over a [`Bus`]: agent fragments and expert
+//! batches merged into one channel, snapshots out (and served to a late-joining learner),
+//! metrics out.
 
-use super::bus::{Bus, Incoming, LatestPublisher, SharedSet};
+use super::bus::{Bus, Incoming, LatestPublisher};
 use std::sync::mpsc::{channel, Receiver, RecvTimeoutError};
-use std::sync::{Arc, PoisonError};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 use trgail_discriminator::{DiscIncoming, DiscIo};
-use trgail_proto::{DiscMetrics, DiscriminatorSnapshot, ExpertBatch, Header, RolloutFragment};
+use trgail_proto::{DiscMetrics, DiscriminatorSnapshot, ExpertBatch, Header, RolloutFragment, SendError};
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::Subscriber;
-use zenoh::query::Queryable;
 
 /// How long the discriminator waits for the expert stream's replies to one query.
 const EXPERT_QUERY_TIMEOUT: Duration = Duration::from_millis(500);
@@ -106,7 +102,7 @@ impl DiscIo for DiscLink {
         self.bus.header()
     }
 
-    fn publish(&mut self, snap: DiscriminatorSnapshot) -> Result<(), String> {
+    fn publish(&mut self, snap: DiscriminatorSnapshot) -> Result<(), SendError> {
         self.snapshots.put(&self.bus, &snap).map(drop)
     }
 
@@ -114,35 +110,5 @@ impl DiscIo for DiscLink {
         if let Ok(v) = serde_json::to_value(m) {
             self.bus.put_json(&self.metrics_key, &v);
         }
-    }
-}
-
-/// The expert stream: demonstrations published once and served to every query.
-pub struct ExpertServer {
-    _queryable: Queryable<()>,
-    _alive: LivelinessToken,
-    batches: usize,
-}
-
-impl ExpertServer {
-    /// Publishes `batches` on the run's expert key (in order) and keeps answering queries with
-    /// all of them until dropped.
-    pub fn start(bus: &Bus, batches: &[ExpertBatch]) -> anyhow::Result<ExpertServer> {
-        let key = bus.keys().expert();
-        let set = SharedSet::default();
-        let queryable = bus.serve_all(&key, set.clone())?;
-        let publisher = bus.publisher(&key)?;
-        for b in batches {
-            let mut b = b.clone();
-            b.header = bus.header();
-            let bytes = bus.put(&publisher, &b)?;
-            set.lock().unwrap_or_else(PoisonError::into_inner).push(bytes);
-        }
-        Ok(ExpertServer { _queryable: queryable, _alive: bus.alive_token("expert")?, batches: batches.len() })
-    }
-
-    /// Batches served.
-    pub fn batches(&self) -> usize {
-        self.batches
     }
 }

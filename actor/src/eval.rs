@@ -1,5 +1,6 @@
-//! Running whole episodes of a batch policy: the evaluation loop shared by
-//! `trgail env rollout` and (later) policy evaluation.
+//! Whole episodes of a batch policy: the evaluation loop behind `trgail env rollout`,
+//! `trgail eval`, the run's final evaluation and `rescore` ([`run_episodes`]), and the batch
+//! policies it runs ([`BatchPolicy`]: scripted, or a loaded snapshot).
 
 use crate::tasks::{TaskModel, ACT_DIM, EPISODE_STEPS};
 use crate::vec_env::{EpisodeEnd, VecEnv};
