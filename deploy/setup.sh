@@ -24,6 +24,11 @@ if [ "${#missing[@]}" -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive as_root apt-get install -y -qq "${missing[@]}" >/dev/null
 fi
 
+if [ "$mode" = test ] && ! python3 -c 'import numpy' >/dev/null 2>&1; then
+  echo "setup: installing numpy (the export test loads .npz files with it)" >&2
+  python3 -m pip install --quiet numpy
+fi
+
 if [ "$mode" = test ]; then
   dest="$root/target/third-party/gymnasium"
   if [ ! -f "$dest/pusher.xml" ]; then

@@ -73,14 +73,13 @@ fn read_npz(path: &Path) -> Value {
     serde_json::from_slice(&out.stdout).expect("python3 printed JSON")
 }
 
-/// If numpy is installed, np.load the archive and check it against `expect` (a Python expression list).
+/// np.load the archive (a ZIP64 archive of stored members) and run `checks` on it. Wherever
+/// python3 exists numpy must too (`deploy/setup.sh test` installs it); set
+/// TRGAIL_SKIP_NUMPY=1 to skip this check on a machine without it.
 fn check_with_numpy(path: &Path, checks: &str) {
-    let has_numpy = Command::new("python3")
-        .args(["-c", "import numpy"])
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !has_numpy {
-        eprintln!("numpy not installed: skipping the np.load check");
+    let has_python = Command::new("python3").arg("--version").output().is_ok_and(|o| o.status.success());
+    if !has_python || std::env::var_os("TRGAIL_SKIP_NUMPY").is_some() {
+        eprintln!("no python3 (or TRGAIL_SKIP_NUMPY): skipping the np.load check");
         return;
     }
     let script = format!("import sys, numpy as np\nz = np.load(sys.argv[1])\n{checks}\nprint('ok')\n");
@@ -248,6 +247,10 @@ fn bad_inputs_fail_with_one_clear_line() {
     check(
         &["export", demos().to_str().unwrap(), "--format", "jsonl", "--topics", "nothing/**", "--out", out],
         "no RolloutFragment or ExpertBatch transitions",
+    );
+    check(
+        &["export", demos().to_str().unwrap(), "--format", "npz", "--topics", "trgail/*/exp*", "--out", out],
+        "not a zenoh key expression",
     );
     assert!(!out_path.exists(), "no output on failure");
     let _ = std::fs::remove_dir_all(&dir);

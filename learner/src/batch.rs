@@ -5,6 +5,7 @@
 use std::ops::Range;
 
 use candle_core::{Device, Tensor};
+use rand::seq::SliceRandom;
 use rand::Rng;
 use trgail_nets::{ObsNormalizer, ValueNet};
 use trgail_proto::NetSpec;
@@ -195,13 +196,10 @@ impl BatchPrep<'_> {
     }
 }
 
-/// A uniformly random permutation of `0..n` (Fisher–Yates).
+/// A uniformly random permutation of `0..n` (`rand`'s Fisher–Yates shuffle).
 pub fn permutation<R: Rng + ?Sized>(n: usize, rng: &mut R) -> Vec<u32> {
     let mut p: Vec<u32> = (0..n as u32).collect();
-    for i in (1..n).rev() {
-        let j = rng.random_range(0..=i);
-        p.swap(i, j);
-    }
+    p.shuffle(rng);
     p
 }
 

@@ -38,6 +38,15 @@ struct Param {
 }
 
 /// Adam with global gradient-norm clipping over a fixed set of named variables.
+///
+/// # ⚠ It keeps its own copy of the weights
+///
+/// For speed, every step updates a host-side copy of each variable's values and writes it
+/// back into the variable; the step never reads the variable. So if anything else writes one
+/// of these variables — another optimizer on a shared variable (BC before PPO), a checkpoint
+/// restore, `VarMap::set_one` — call [`Adam::reload_values`] before the next [`Adam::step`],
+/// or that step silently overwrites the other writer's values with stale ones.
+/// [`Adam::restore`] reloads by itself.
 #[derive(Debug)]
 pub struct Adam {
     eps: f64,

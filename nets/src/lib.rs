@@ -43,7 +43,7 @@
 //!
 //! # Features
 //!
-//! `testing`: [`random_policy_weights`] and [`random_policy_snapshot`] (loadable) for tests in
+//! `testing`: `random_policy_weights` and `random_policy_snapshot` (loadable) for tests in
 //! other crates.
 
 mod adam;

@@ -168,7 +168,8 @@ pub struct ReplayArgs {
     /// Time scale: 1 = original timing, 2 = twice as fast, 0 = as fast as possible.
     #[arg(long, default_value_t = 1.0)]
     pub speed: f64,
-    /// Only topics matching this glob (`*` within a segment, `**` across), e.g. 'trgail/*/rollout/**'.
+    /// Only topics matching this zenoh key expression (`*` one segment, `**` any number,
+    /// `$*` within a segment), e.g. 'trgail/*/rollout/**'.
     #[arg(long, default_value = "**")]
     pub topics: String,
     /// Publish under this run id instead of the recorded one (keys trgail/<run>/...).
@@ -193,7 +194,8 @@ pub struct ExportArgs {
     /// Output format.
     #[arg(long, value_enum)]
     pub format: ExportFormat,
-    /// Only topics matching this glob, e.g. 'trgail/*/rollout/**' or 'trgail/*/expert'.
+    /// Only topics matching this zenoh key expression (`*` one segment, `**` any number,
+    /// `$*` within a segment), e.g. 'trgail/*/rollout/**' or 'trgail/*/expert'.
     #[arg(long, default_value = "**")]
     pub topics: String,
     /// Output file.

@@ -1,10 +1,10 @@
-//! `trgail export FILE --format jsonl|npz --topics GLOB --out PATH`: the
+//! `trgail export FILE --format jsonl|npz --topics KEYEXPR --out PATH`: the
 //! transitions of an MCAP log (a training log or a demonstrations file) as
 //! arrays for numpy users, or as JSON lines.
 //!
 //! Sources: messages with schema `trgail.RolloutFragment` or
-//! `trgail.ExpertBatch` on channels whose topic matches the glob
-//! ([`crate::record::glob`]). Other schemas are ignored; a message that
+//! `trgail.ExpertBatch` on channels whose topic matches the zenoh key expression
+//! ([`crate::record::topics`]). Other schemas are ignored; a message that
 //! fails to decode (or whose obs/action width differs from the first
 //! exported message's) is reported on stderr and skipped.
 //!
@@ -48,7 +48,7 @@ use trgail_proto::{decode, ExpertBatch, Message, RolloutFragment};
 
 use crate::cli::{ExportArgs, ExportFormat};
 use crate::logfmt::schema_name;
-use crate::record::glob::matches;
+use crate::record::topics::TopicFilter;
 use crate::record::npz::NpzWriter;
 use crate::record::LogReader;
 
@@ -294,12 +294,13 @@ pub struct Collected {
 
 /// Reads the transitions of `file` on topics matching `topics`.
 pub fn collect(file: &Path, topics: &str) -> anyhow::Result<Collected> {
+    let topics = TopicFilter::parse(topics)?;
     let reader = LogReader::open(file)?;
     let fragment_schema = schema_name(RolloutFragment::NAME);
     let expert_schema = schema_name(ExpertBatch::NAME);
     let mut c = Collected::default();
     let end = reader.scan(|m| {
-        if !matches(topics, m.topic) {
+        if !topics.matches(m.topic) {
             c.ignored += 1;
             return;
         }

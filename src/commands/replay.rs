@@ -1,7 +1,7 @@
 //! `trgail replay`: put a recorded run back onto zenoh.
 
 use crate::cli::ReplayArgs;
-use crate::record::glob::matches;
+use crate::record::topics::TopicFilter;
 use crate::record::LogReader;
 use crate::transport::Bus;
 use std::time::{Duration, Instant};
@@ -12,6 +12,7 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
     if let Some(r) = &args.as_run {
         trgail_proto::Keys::new(r).map_err(|e| anyhow::anyhow!("invalid --as-run {r:?}: {e}"))?;
     }
+    let topics = TopicFilter::parse(&args.topics)?;
     let reader = LogReader::open(&args.file)?;
     let (messages, end) = reader.read_all();
     if end.truncated {
@@ -21,7 +22,7 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
     let selected: Vec<_> = messages
         .iter()
         .filter(|m| !(m.schema_encoding == "jsonschema" && m.topic.ends_with("/json")))
-        .filter(|m| matches(&args.topics, &m.topic))
+        .filter(|m| topics.matches(&m.topic))
         .collect();
     anyhow::ensure!(!selected.is_empty(), "no message of {} matches --topics {:?}", args.file.display(), args.topics);
     let bus = Bus::open(&args.zenoh, "replay")?;

@@ -6,7 +6,7 @@
 //!   key prefix and writes every sample through a [`LogWriter`].
 //! - [`info`] summarizes a log (`trgail log info`).
 
-pub mod glob;
+pub mod topics;
 pub mod npz;
 pub mod reader;
 pub mod writer;
