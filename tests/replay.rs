@@ -73,3 +73,60 @@ fn record_info_rescore_and_replay_a_real_run() {
     let out = trgail(&["replay", log.to_str().unwrap(), "--topics", "nothing/**"]);
     assert!(String::from_utf8_lossy(&out.stderr).contains("matches"), "{}", String::from_utf8_lossy(&out.stderr));
 }
+
+/// A TRGAIL run's log: `log info` knows every channel (no warning), the metrics channels carry
+/// real JSON Schemas, the log says what run it recorded, and `rescore` works on the log
+/// copied alone (no config.toml beside it).
+#[test]
+fn a_trgail_log_is_fully_understood_and_rescored_alone() {
+    let dir = common::temp_dir("trgail-log");
+    let mut cfg = common::small_config(2048);
+    cfg.algo = trgail::config::Algo::Trgail;
+    cfg.reward = trgail_learner::RewardKind::Task;
+    cfg.record = true;
+    let summary = common::embedded(&cfg, &dir, None).unwrap();
+    assert!(summary["discriminator"]["publishes"].as_u64().unwrap() > 0, "{summary}");
+    let log = dir.join("log.mcap");
+
+    let out = trgail(&["log", "info", "--json", log.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(!stderr.contains("warning"), "log info warned: {stderr}");
+    let info: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(info["warnings"].as_array().unwrap().len(), 0, "{info}");
+    assert_eq!(info["errors"], 0, "{info}");
+    let schema_of = |suffix: &str| -> String {
+        let c = info["channels"].as_array().unwrap().iter().find(|c| c["topic"].as_str().unwrap().ends_with(suffix));
+        c.unwrap_or_else(|| panic!("no channel {suffix}: {info}"))["schema"].as_str().unwrap().to_string()
+    };
+    assert_eq!(schema_of("/disc"), "trgail.DiscriminatorSnapshot");
+    assert_eq!(schema_of("/expert"), "trgail.ExpertBatch");
+    assert_eq!(schema_of("/metrics/discriminator"), "trgail.DiscMetrics");
+    assert_eq!(schema_of("/metrics/learner"), "trgail.UpdateReport");
+    assert!(!info["disc_versions"].as_array().unwrap().is_empty(), "{info}");
+    assert_eq!(info["run"]["task"], "pusher", "{info}");
+    assert_eq!(info["run"]["algo"], "trgail", "{info}");
+    assert_eq!(info["run"]["model_sha256"].as_str().unwrap().len(), 64, "{info}");
+
+    // Foxglove reads a channel's JSON Schema from the file: the discriminator's names its fields.
+    let reader = std::fs::read(&log).unwrap();
+    let summary_section = mcap::Summary::read(&reader).unwrap().unwrap();
+    let disc_metrics = summary_section.schemas.values().find(|s| s.name == "trgail.DiscMetrics").unwrap();
+    let schema: serde_json::Value = serde_json::from_slice(&disc_metrics.data).unwrap();
+    assert_eq!(disc_metrics.encoding, "jsonschema");
+    assert_eq!(schema["properties"]["d_agent"]["type"], serde_json::json!(["number", "null"]), "{schema}");
+
+    // The log alone, in a directory without config.toml.
+    let alone = common::temp_dir("trgail-log-alone").join("copied.mcap");
+    std::fs::copy(&log, &alone).unwrap();
+    let out = trgail(&["rescore", alone.to_str().unwrap(), "--episodes", "2", "--every", "1000", "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(rows.as_array().unwrap().len(), 2, "the first and the last snapshot: {rows}");
+    // Another model than the one recorded is refused, with the way out.
+    let other = alone.with_file_name("other.xml");
+    std::fs::write(&other, trgail_actor::Task::Striker.embedded_xml()).unwrap();
+    let out = trgail(&["rescore", alone.to_str().unwrap(), "--model", other.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("SHA-256") && err.contains("--model"), "{err}");
+}

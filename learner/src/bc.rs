@@ -104,7 +104,7 @@ impl BcConfig {
 }
 
 /// What one [`Bc::train`] call did (or what [`Bc::evaluate`] measured).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct BcMetrics {
     /// Minibatch steps run by this call (0 for [`Bc::evaluate`]).
     pub steps: usize,

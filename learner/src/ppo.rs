@@ -33,7 +33,7 @@ use crate::loss::{normalize_advantages, ppo_loss, LossCoefs, LossInputs};
 use crate::reward_scale::RewardScaler;
 
 /// What one update did; losses and diagnostics are means over its minibatches.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct UpdateMetrics {
     /// Clipped surrogate loss.
     pub policy_loss: f64,

@@ -96,8 +96,8 @@ pub struct LagStats {
     pub max: u64,
 }
 
-/// Everything known after one update.
-#[derive(Debug, Clone, Serialize)]
+/// Everything known after one update (sent as JSON on `trgail/<run>/metrics/learner`).
+#[derive(Debug, Clone, Default, Serialize)]
 pub struct UpdateReport {
     /// Policy version after the update.
     pub version: u64,

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 /// publishes a snapshot. The loss, accuracies and mean D values are means over the training
 /// steps since the previous report (a report always follows at least one step, so they are
 /// finite whenever training is).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct DiscMetrics {
     /// Discriminator version (training steps in total, including those before a resume).
     pub version: u64,

@@ -24,6 +24,29 @@ pub mod kind {
     pub const EXPERT_BATCH: u8 = 4;
     /// [`DiscriminatorSnapshot`](crate::DiscriminatorSnapshot).
     pub const DISCRIMINATOR_SNAPSHOT: u8 = 5;
+
+    /// Every kind of this build, in tag order.
+    pub const ALL: [u8; 5] = [
+        ROLLOUT_FRAGMENT,
+        EPISODE_SUMMARY,
+        POLICY_SNAPSHOT,
+        EXPERT_BATCH,
+        DISCRIMINATOR_SNAPSHOT,
+    ];
+
+    /// The [`Message::NAME`](crate::Message::NAME) of the type tagged `k`, `None` for a tag
+    /// this build does not know.
+    pub fn name(k: u8) -> Option<&'static str> {
+        use crate::Message;
+        Some(match k {
+            ROLLOUT_FRAGMENT => crate::RolloutFragment::NAME,
+            EPISODE_SUMMARY => crate::EpisodeSummary::NAME,
+            POLICY_SNAPSHOT => crate::PolicySnapshot::NAME,
+            EXPERT_BATCH => crate::ExpertBatch::NAME,
+            DISCRIMINATOR_SNAPSHOT => crate::DiscriminatorSnapshot::NAME,
+            _ => return None,
+        })
+    }
 }
 
 /// A message that travels on the wire: a serde type with a kind tag and a validity check.
@@ -82,13 +105,7 @@ impl AnyMessage {
 
     /// The type name of the message held.
     pub fn name(&self) -> &'static str {
-        match self {
-            Self::RolloutFragment(_) => RolloutFragment::NAME,
-            Self::EpisodeSummary(_) => EpisodeSummary::NAME,
-            Self::PolicySnapshot(_) => PolicySnapshot::NAME,
-            Self::ExpertBatch(_) => ExpertBatch::NAME,
-            Self::DiscriminatorSnapshot(_) => DiscriminatorSnapshot::NAME,
-        }
+        kind::name(self.kind()).unwrap_or("?")
     }
 
     /// The header of the message held.

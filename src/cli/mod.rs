@@ -138,9 +138,13 @@ pub struct RouterArgs {
 pub struct RescoreArgs {
     /// The MCAP log (e.g. D/log.mcap of a training run).
     pub file: PathBuf,
-    /// Task [default: read from config.toml beside the log].
+    /// Task [default: the log's own run metadata, else config.toml beside the log].
     #[arg(long, value_parser = parse_task)]
     pub task: Option<Task>,
+    /// The MJCF model the run trained on [default: the one the log's metadata names, else the
+    /// embedded model].
+    #[arg(long, value_name = "PATH")]
+    pub model: Option<PathBuf>,
     /// Episodes per snapshot.
     #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=100_000))]
     pub episodes: u32,

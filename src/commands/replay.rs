@@ -14,37 +14,43 @@ pub fn run(args: &ReplayArgs) -> anyhow::Result<()> {
     }
     let topics = TopicFilter::parse(&args.topics)?;
     let reader = LogReader::open(&args.file)?;
-    let (messages, end) = reader.read_all();
-    if end.truncated {
-        eprintln!("warning: {} is truncated; replaying what it holds", args.file.display());
-    }
-    // JSON mirrors were written by the recorder, never published: leave them out.
-    let selected: Vec<_> = messages
-        .iter()
-        .filter(|m| !(m.schema_encoding == "jsonschema" && m.topic.ends_with("/json")))
-        .filter(|m| topics.matches(&m.topic))
-        .collect();
-    anyhow::ensure!(!selected.is_empty(), "no message of {} matches --topics {:?}", args.file.display(), args.topics);
     let bus = Bus::open(&args.zenoh, "replay")?;
     // Give subscribers that connect to us a moment to declare their routes.
     std::thread::sleep(Duration::from_millis(500));
-    let t0 = selected.iter().map(|m| m.log_time).min().unwrap_or(0);
+    // Streamed in file order (memory: one chunk); the first selected message sets t = 0.
+    let (mut published, mut skipped) = (0u64, 0u64);
+    let mut t0: Option<u64> = None;
+    let mut failed: Option<anyhow::Error> = None;
     let start = Instant::now();
-    for m in &selected {
+    let end = reader.scan(|m| {
+        // JSON mirrors were written by the recorder, never published: leave them out.
+        let mirror = m.schema_encoding == "jsonschema" && m.topic.ends_with("/json");
+        if failed.is_some() || mirror || !topics.matches(m.topic) {
+            skipped += 1;
+            return;
+        }
+        let t0 = *t0.get_or_insert(m.log_time);
         if args.speed > 0.0 {
-            let due = Duration::from_secs_f64((m.log_time - t0) as f64 / 1e9 / args.speed);
+            let due = Duration::from_secs_f64(m.log_time.saturating_sub(t0) as f64 / 1e9 / args.speed);
             if let Some(wait) = due.checked_sub(start.elapsed()) {
                 std::thread::sleep(wait);
             }
         }
-        bus.put_raw(&retarget(&m.topic, args.as_run.as_deref()), m.data.clone())?;
-    }
+        match bus.put_raw(&retarget(m.topic, args.as_run.as_deref()), m.data.to_vec()) {
+            Ok(()) => published += 1,
+            Err(e) => failed = Some(e),
+        }
+    });
     let secs = start.elapsed().as_secs_f64();
     bus.close();
-    println!(
-        "{}",
-        serde_json::json!({ "published": selected.len(), "skipped": messages.len() - selected.len(), "seconds": secs })
-    );
+    if let Some(e) = failed {
+        return Err(e);
+    }
+    if end.truncated {
+        eprintln!("warning: {} is truncated; replayed what it holds", args.file.display());
+    }
+    anyhow::ensure!(published > 0, "no message of {} matches --topics {:?}", args.file.display(), args.topics);
+    println!("{}", serde_json::json!({ "published": published, "skipped": skipped, "seconds": secs }));
     Ok(())
 }
 

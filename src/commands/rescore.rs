@@ -3,7 +3,7 @@
 use super::print_json;
 use crate::cli::RescoreArgs;
 use crate::config::TrainConfig;
-use crate::logfmt::schema_name;
+use crate::logfmt::{model_sha256, schema_name, RunMetadata, RUN_METADATA};
 use crate::record::LogReader;
 use crate::run::evaluate::evaluate;
 use crate::run::plot::{write_curve, CurvePoint};
@@ -17,9 +17,9 @@ use trgail_proto::{decode, Message, PolicySnapshot};
 
 /// Reads the snapshots, evaluates the chosen ones two at a time, prints and plots.
 pub fn run(args: &RescoreArgs) -> anyhow::Result<()> {
-    let (task, model) = task_of(args)?;
-    let tm = TaskModel::load(task, model.as_deref()).with_context(|| format!("cannot load the {task} model"))?;
     let reader = LogReader::open(&args.file)?;
+    let (task, model) = task_of(args, &reader)?;
+    let tm = TaskModel::load(task, model.as_deref()).with_context(|| format!("cannot load the {task} model"))?;
     let mut snaps: BTreeMap<u64, PolicySnapshot> = BTreeMap::new();
     let mut bad = 0u64;
     let end = reader.scan(|m| {
@@ -101,17 +101,39 @@ pub fn run(args: &RescoreArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The task: `--task`, or the `config.toml` of the run directory holding the log.
-fn task_of(args: &RescoreArgs) -> anyhow::Result<(Task, Option<std::path::PathBuf>)> {
+/// The task and model: `--task` (and `--model`), else the log's own `trgail.run` metadata
+/// (checked against the model's SHA-256), else the `config.toml` of the run directory
+/// holding the log.
+fn task_of(args: &RescoreArgs, reader: &LogReader) -> anyhow::Result<(Task, Option<std::path::PathBuf>)> {
     if let Some(t) = args.task {
-        return Ok((t, None));
+        return Ok((t, args.model.clone()));
+    }
+    if let Some(m) = reader.metadata(RUN_METADATA)? {
+        let meta = RunMetadata::from_map(&m)?;
+        let task: Task = meta.task.parse()?;
+        let model = args.model.clone().or_else(|| meta.model.as_ref().map(std::path::PathBuf::from));
+        let have = model_sha256(task, model.as_deref()).with_context(|| {
+            format!("{} was recorded with the model {:?}: pass --model FILE", args.file.display(), meta.model)
+        })?;
+        if have != meta.model_sha256 {
+            anyhow::bail!(
+                "{} was recorded with a {task} model of SHA-256 {}, and {} has {have}: pass --model with the model it was trained on",
+                args.file.display(),
+                meta.model_sha256,
+                model.as_ref().map_or_else(|| "this build's embedded model".to_string(), |p| p.display().to_string()),
+            );
+        }
+        return Ok((task, model));
     }
     let cfg_path = args.file.parent().map(|d| d.join("config.toml"));
     match cfg_path.filter(|p| p.exists()) {
         Some(p) => {
             let cfg = TrainConfig::from_file(&p)?;
-            Ok((cfg.task.parse()?, cfg.model))
+            Ok((cfg.task.parse()?, args.model.clone().or(cfg.model)))
         }
-        None => anyhow::bail!("pass --task: there is no config.toml beside {}", args.file.display()),
+        None => anyhow::bail!(
+            "pass --task: {} has no run metadata and there is no config.toml beside it",
+            args.file.display()
+        ),
     }
 }

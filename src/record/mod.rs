@@ -16,7 +16,7 @@ pub use writer::{LogWriter, WriterStats};
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
-use trgail_proto::{decode, kind, peek_kind, PolicySnapshot, RolloutFragment};
+use trgail_proto::{decode_any, kind, peek_kind, AnyMessage};
 
 /// Per-channel counts of a log.
 #[derive(Debug, Clone, Default)]
@@ -48,6 +48,10 @@ pub struct LogInfo {
     pub protocol_versions: BTreeSet<u16>,
     /// Policy versions: snapshots' `version` and fragments' `policy_version`.
     pub policy_versions: BTreeSet<u64>,
+    /// Discriminator versions of the discriminator snapshots.
+    pub disc_versions: BTreeSet<u64>,
+    /// The run the log recorded (its `trgail.run` metadata), if it says.
+    pub run: Option<crate::logfmt::RunMetadata>,
     /// Messages that failed to decode.
     pub errors: u64,
     /// One line per problem (capped).
@@ -93,6 +97,10 @@ impl LogInfo {
             "span_s": span,
             "protocol_versions": self.protocol_versions,
             "policy_versions": self.policy_versions,
+            "disc_versions": self.disc_versions,
+            "run": self.run.as_ref().map(|r| serde_json::json!({
+                "task": r.task, "algo": r.algo, "model": r.model, "model_sha256": r.model_sha256,
+            })),
             "errors": self.errors,
             "warnings": self.warnings,
             "truncated": self.truncated,
@@ -109,9 +117,16 @@ impl LogInfo {
 pub fn info(path: &Path) -> anyhow::Result<LogInfo> {
     let reader = LogReader::open(path)?;
     let mut li = LogInfo {
-        bytes: reader.len() as u64,
+        bytes: reader.len(),
         ..LogInfo::default()
     };
+    match reader.metadata(crate::logfmt::RUN_METADATA)? {
+        Some(m) => match crate::logfmt::RunMetadata::from_map(&m) {
+            Ok(r) => li.run = Some(r),
+            Err(e) => li.warn(format!("{e:#}")),
+        },
+        None => {}
+    }
     let mut warned_unknown = BTreeSet::new();
     let end = reader.scan(|m| {
         li.messages += 1;
@@ -166,25 +181,27 @@ fn check_message(m: &LogMessage<'_>, li: &mut LogInfo) -> Check {
             return Check::Error(format!("protocol version {version} on a trgail/{channel_version} channel"));
         }
         li.protocol_versions.insert(version);
-        let r = match k {
-            kind::POLICY_SNAPSHOT => decode::<PolicySnapshot>(m.data).map(|s| Some(s.version)),
-            kind::ROLLOUT_FRAGMENT => decode::<RolloutFragment>(m.data).map(|f| Some(f.policy_version)),
-            kind::EPISODE_SUMMARY => decode::<trgail_proto::EpisodeSummary>(m.data).map(|_| None),
-            kind::EXPERT_BATCH => decode::<trgail_proto::ExpertBatch>(m.data).map(|_| None),
-            _ => return Check::Unknown,
-        };
-        match r {
-            Ok(Some(pv)) => {
-                li.policy_versions.insert(pv);
-                Check::Ok
-            }
-            Ok(None) => Check::Ok,
-            Err(e) => Check::Error(e.to_string()),
+        if kind::name(k).is_none() {
+            return Check::Unknown;
         }
+        match decode_any(m.data) {
+            Ok(AnyMessage::PolicySnapshot(s)) => {
+                li.policy_versions.insert(s.version);
+            }
+            Ok(AnyMessage::RolloutFragment(f)) => {
+                li.policy_versions.insert(f.policy_version);
+            }
+            Ok(AnyMessage::DiscriminatorSnapshot(d)) => {
+                li.disc_versions.insert(d.version);
+            }
+            Ok(_) => {}
+            Err(e) => return Check::Error(e.to_string()),
+        }
+        Check::Ok
     } else if m.encoding == writer::JSON {
-        match serde_json::from_slice::<serde_json::Value>(m.data) {
-            Ok(_) => Check::Ok,
-            Err(e) => Check::Error(format!("invalid JSON: {e}")),
+        match crate::logfmt::check_json(m.schema, m.data) {
+            Ok(()) => Check::Ok,
+            Err(e) => Check::Error(e),
         }
     } else {
         Check::Unknown

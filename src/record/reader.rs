@@ -1,9 +1,13 @@
-//! [`LogReader`]: reads an MCAP log message by message, tolerating a
-//! truncated tail (a recorder killed mid-chunk): every complete chunk before
-//! the damage is returned and the file is reported `truncated`.
+//! [`LogReader`]: streams an MCAP log message by message (memory bounded by one chunk, not by
+//! the file), tolerating a truncated tail (a recorder killed mid-chunk): every complete chunk
+//! before the damage is returned and the file is reported `truncated`. It also finds the
+//! file's metadata records (the run's [`RunMetadata`](crate::logfmt::RunMetadata)).
 
 use anyhow::{bail, Context};
+use std::collections::BTreeMap;
+use std::io::{BufReader, Read, Seek, SeekFrom};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 /// One message of a log, borrowed from the reader.
 #[derive(Debug, Clone, Copy)]
@@ -33,17 +37,42 @@ pub struct ScanEnd {
     pub error: Option<String>,
 }
 
-/// An MCAP log file, read into memory.
+/// Where the log's bytes come from.
+#[derive(Clone)]
+enum Source {
+    File(PathBuf),
+    Bytes(Arc<[u8]>),
+}
+
+/// Read buffer of a file source.
+const READ_BUFFER: usize = 1 << 20;
+
+/// Longest record the reader accepts. Without a limit, mcap 0.26's sans-io reader overflows
+/// (and panics) on the garbage length of a damaged tail; a chunk of the recorder is 4 MiB.
+const MAX_RECORD: usize = 1 << 30;
+
+fn reader_options() -> mcap::sans_io::LinearReaderOptions {
+    mcap::sans_io::LinearReaderOptions::default().with_skip_end_magic(true).with_record_length_limit(MAX_RECORD)
+}
+
+/// An MCAP log; every scan reads it anew from the start.
 pub struct LogReader {
     path: PathBuf,
-    bytes: Vec<u8>,
+    source: Source,
+    len: u64,
 }
 
 impl LogReader {
-    /// Reads `path`; fails with a one-line error when it is missing or not MCAP.
+    /// Opens `path`; fails with a one-line error when it is missing or not MCAP.
     pub fn open(path: &Path) -> anyhow::Result<LogReader> {
-        let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
-        LogReader::from_bytes(path, bytes)
+        let mut f = std::fs::File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
+        let len = f.metadata().with_context(|| format!("cannot read {}", path.display()))?.len();
+        let mut magic = [0u8; 8];
+        let n = read_up_to(&mut f, &mut magic).with_context(|| format!("cannot read {}", path.display()))?;
+        if n < mcap::MAGIC.len() || magic[..] != mcap::MAGIC[..] {
+            bail!("{} is not an MCAP file", path.display());
+        }
+        Ok(LogReader { path: path.to_path_buf(), source: Source::File(path.to_path_buf()), len })
     }
 
     /// A log already in memory (e.g. embedded in the binary); `path` names it in messages.
@@ -51,10 +80,8 @@ impl LogReader {
         if bytes.len() < mcap::MAGIC.len() || bytes[..mcap::MAGIC.len()] != mcap::MAGIC[..] {
             bail!("{} is not an MCAP file", path.display());
         }
-        Ok(LogReader {
-            path: path.to_path_buf(),
-            bytes,
-        })
+        let len = bytes.len() as u64;
+        Ok(LogReader { path: path.to_path_buf(), source: Source::Bytes(bytes.into()), len })
     }
 
     /// The file's path.
@@ -63,37 +90,57 @@ impl LogReader {
     }
 
     /// Size of the file in bytes.
-    pub fn len(&self) -> usize {
-        self.bytes.len()
+    pub fn len(&self) -> u64 {
+        self.len
     }
 
     /// Whether the file is empty (never: it starts with the magic).
     pub fn is_empty(&self) -> bool {
-        self.bytes.is_empty()
+        self.len == 0
+    }
+
+    fn stream(&self) -> std::io::Result<Box<dyn Read + '_>> {
+        Ok(match &self.source {
+            Source::File(p) => Box::new(BufReader::with_capacity(READ_BUFFER, std::fs::File::open(p)?)),
+            Source::Bytes(b) => Box::new(std::io::Cursor::new(&b[..])),
+        })
+    }
+
+    /// The first 8 and the last 64 bytes: enough for the footer check.
+    fn ends(&self) -> std::io::Result<Vec<u8>> {
+        let tail = 64.min(self.len.saturating_sub(8));
+        match &self.source {
+            Source::Bytes(b) => Ok([&b[..8], &b[b.len() - tail as usize..]].concat()),
+            Source::File(p) => {
+                let mut f = std::fs::File::open(p)?;
+                let mut out = vec![0u8; 8 + tail as usize];
+                f.read_exact(&mut out[..8])?;
+                f.seek(SeekFrom::End(-(tail as i64)))?;
+                f.read_exact(&mut out[8..])?;
+                Ok(out)
+            }
+        }
     }
 
     /// Whether the file ends properly (footer and end magic).
     pub fn complete(&self) -> bool {
-        self.bytes.len() >= 2 * mcap::MAGIC.len() + 8
-            && self.bytes.ends_with(mcap::MAGIC)
-            && mcap::read::footer(&self.bytes).is_ok()
+        self.len >= 2 * mcap::MAGIC.len() as u64 + 8
+            && self.ends().is_ok_and(|b| b.ends_with(mcap::MAGIC) && mcap::read::footer(&b).is_ok())
     }
 
     /// Calls `f` for every readable message, in file order, and says how reading ended.
+    /// Memory: one decompressed chunk and one message at a time.
     pub fn scan(&self, mut f: impl FnMut(LogMessage<'_>)) -> ScanEnd {
-        let mut end = ScanEnd {
-            truncated: !self.complete(),
-            ..ScanEnd::default()
-        };
-        let stream = match mcap::MessageStream::new_with_options(&self.bytes, mcap::read::Options::IgnoreEndMagic.into()) {
+        let mut end = ScanEnd { truncated: !self.complete(), ..ScanEnd::default() };
+        let source = match self.stream() {
             Ok(s) => s,
             Err(e) => {
-                end.error = Some(e.to_string());
+                end.error = Some(format!("cannot read {}: {e}", self.path.display()));
                 end.truncated = true;
                 return end;
             }
         };
-        for msg in stream {
+        for msg in mcap::io::MessageReader::new_with_options(source, reader_options()) {
             match msg {
                 Ok(m) => {
                     let (schema, schema_encoding) = m
@@ -113,7 +160,11 @@ impl LogReader {
                     end.messages += 1;
                 }
                 Err(e) => {
-                    end.error = Some(e.to_string());
+                    // A file cut mid-record ends with an unexpected EOF: that is the truncation
+                    // already reported, not a second problem.
+                    if !(end.truncated && matches!(e, mcap::McapError::UnexpectedEof | mcap::McapError::UnexpectedEoc)) {
+                        end.error = Some(e.to_string());
+                    }
                     end.truncated = true;
                     break;
                 }
@@ -122,12 +173,45 @@ impl LogReader {
         end
     }
 
-    /// Every readable message as owned values, and how reading ended.
-    pub fn read_all(&self) -> (Vec<OwnedLogMessage>, ScanEnd) {
-        let mut out = Vec::new();
-        let end = self.scan(|m| out.push(OwnedLogMessage::from(m)));
-        (out, end)
+    /// The key-value pairs of the first metadata record named `name`, if the file has one
+    /// (read without decompressing any chunk).
+    pub fn metadata(&self, name: &str) -> anyhow::Result<Option<BTreeMap<String, String>>> {
+        let mut source = self.stream().with_context(|| format!("cannot read {}", self.path.display()))?;
+        let mut reader = mcap::sans_io::LinearReader::new_with_options(reader_options().with_emit_chunks(true));
+        while let Some(event) = reader.next_event() {
+            match event {
+                Ok(mcap::sans_io::LinearReadEvent::ReadRequest(need)) => {
+                    let n = source.read(reader.insert(need)).with_context(|| format!("cannot read {}", self.path.display()))?;
+                    reader.notify_read(n);
+                }
+                Ok(mcap::sans_io::LinearReadEvent::Record { opcode, data }) => {
+                    if opcode != mcap::records::op::METADATA {
+                        continue;
+                    }
+                    if let Ok(mcap::records::Record::Metadata(m)) = mcap::parse_record(opcode, data) {
+                        if m.name == name {
+                            return Ok(Some(m.metadata));
+                        }
+                    }
+                }
+                // A damaged tail ends the search: what came before was read.
+                Err(_) => break,
+            }
+        }
+        Ok(None)
     }
+}
+
+/// Reads into `buf` until it is full or the source ends; the bytes read.
+fn read_up_to(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match r.read(&mut buf[n..])? {
+            0 => break,
+            k => n += k,
+        }
+    }
+    Ok(n)
 }
 
 /// An owned [`LogMessage`].
@@ -157,5 +241,15 @@ impl From<LogMessage<'_>> for OwnedLogMessage {
             log_time: m.log_time,
             data: m.data.to_vec(),
         }
+    }
+}
+
+impl LogReader {
+    /// Every readable message as owned values, and how reading ended (for small logs and
+    /// tests: this holds the whole log in memory).
+    pub fn read_all(&self) -> (Vec<OwnedLogMessage>, ScanEnd) {
+        let mut out = Vec::new();
+        let end = self.scan(|m| out.push(OwnedLogMessage::from(m)));
+        (out, end)
     }
 }

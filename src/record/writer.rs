@@ -13,7 +13,7 @@ use std::io::BufWriter;
 use std::path::Path;
 use trgail_proto::{decode, kind, peek_kind, EpisodeSummary};
 
-use crate::logfmt::{schema_name, type_name, FIELDS_ENCODING};
+use crate::logfmt::{json_schema_for, schema_name, FIELDS_ENCODING};
 
 /// Message encoding of channels whose payloads are neither trgail nor JSON.
 pub const OCTET_STREAM: &str = "application/octet-stream";
@@ -50,6 +50,12 @@ pub fn fields_description(type_name: &str, version: u16) -> String {
             "task_reward": "[steps] f32", "dense_reward": "[steps] f32",
             "episode_starts": "[episodes] u32", "episode_scores": "[episodes] u32", "expert_score": "f32",
         }),
+        "DiscriminatorSnapshot" => serde_json::json!({
+            "header": "Header", "version": "u64", "obs_dim": "u32", "act_dim": "u32",
+            "hidden": "[layers] u32", "weights": "bytes (safetensors: disc.l{i}.weight, ..., disc.logit.bias)",
+            "obs_norm": "ObsNormState { mean, var, count, clip }",
+            "act_low": "[act_dim] f32", "act_high": "[act_dim] f32",
+        }),
         _ => serde_json::json!({}),
     };
     serde_json::json!({
@@ -58,21 +64,6 @@ pub fn fields_description(type_name: &str, version: u16) -> String {
         "codec": "b\"TRGL\" | u16 LE protocol version | u8 kind | bincode 2 (standard config) body",
         "header": "Header { protocol: u16, run: str, sender: str, seq: u64, time_ns: u64 }",
         "fields": fields,
-    })
-    .to_string()
-}
-
-/// JSON Schema of the episode-summary mirror.
-fn episode_json_schema() -> String {
-    serde_json::json!({
-        "title": "trgail.EpisodeSummary (JSON mirror)",
-        "type": "object",
-        "properties": {
-            "score": {"type": "integer"}, "ret": {"type": "number"}, "task_return": {"type": "number"},
-            "length": {"type": "integer"}, "success": {"type": "boolean"},
-            "policy_version": {"type": "integer"}, "env": {"type": "integer"}, "sender": {"type": "string"},
-            "seq": {"type": "integer"}, "time_ns": {"type": "integer"},
-        }
     })
     .to_string()
 }
@@ -162,14 +153,17 @@ impl LogWriter {
             return Ok(*c);
         }
         let mut episode = false;
-        let id = match peek_kind(data).ok().and_then(|(v, k)| type_name(k).map(|t| (v, k, t))) {
+        let id = match peek_kind(data).ok().and_then(|(v, k)| kind::name(k).map(|t| (v, k, t))) {
             Some((version, k, t)) => {
                 episode = k == kind::EPISODE_SUMMARY;
                 let schema = self.w.add_schema(&schema_name(t), FIELDS_ENCODING, fields_description(t, version).as_bytes())?;
                 self.w.add_channel(schema, key, &format!("trgail/{version}"), &BTreeMap::new())?
             }
             None if serde_json::from_slice::<serde_json::Value>(data).is_ok() => {
-                let schema = self.w.add_schema("json", JSONSCHEMA, br#"{"type":"object"}"#)?;
+                let schema = match json_schema_for(key) {
+                    Some((name, schema)) => self.w.add_schema(name, JSONSCHEMA, schema.to_string().as_bytes())?,
+                    None => self.w.add_schema("json", JSONSCHEMA, br#"{"type":"object"}"#)?,
+                };
                 self.w.add_channel(schema, key, JSON, &BTreeMap::new())?
             }
             None => self.w.add_channel(0, key, OCTET_STREAM, &BTreeMap::new())?,
@@ -205,8 +199,10 @@ impl LogWriter {
                 let mirror = match self.mirrors.get(key) {
                     Some(&id) => id,
                     None => {
-                        let schema = self.w.add_schema("trgail.EpisodeSummary.json", JSONSCHEMA, episode_json_schema().as_bytes())?;
-                        let id = self.w.add_channel(schema, &format!("{key}/json"), JSON, &BTreeMap::new())?;
+                        let topic = format!("{key}/json");
+                        let (name, schema) = json_schema_for(&topic).ok_or_else(|| anyhow::anyhow!("no schema for {topic}"))?;
+                        let schema = self.w.add_schema(name, JSONSCHEMA, schema.to_string().as_bytes())?;
+                        let id = self.w.add_channel(schema, &topic, JSON, &BTreeMap::new())?;
                         self.mirrors.insert(key.to_string(), id);
                         self.stats.channels += 1;
                         id
