@@ -294,3 +294,22 @@ fn log_info_refuses_missing_and_non_mcap_files_in_one_line() {
         assert!(err.contains(want), "{err}");
     }
 }
+
+/// The reader streams: `log info` and `rescore` on a 200 MB log stay far below its size in
+/// memory (measured as each child process's peak RSS by `trgail bench record --read-mb`;
+/// a reader that loads the file would need more than 200 MB).
+#[test]
+fn reading_a_large_log_takes_memory_bounded_by_a_chunk() {
+    let out = Command::new(env!("CARGO_BIN_EXE_trgail"))
+        .args(["bench", "record", "--seconds", "0.2", "--read-mb", "200", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let r = &v["read"];
+    assert!(r["file_mb"].as_f64().unwrap() >= 200.0, "{r}");
+    for key in ["log_info_peak_rss_mb", "rescore_peak_rss_mb"] {
+        let rss = r[key].as_f64().unwrap();
+        assert!(rss > 1.0 && rss < 120.0, "{key} {rss} MB on a {} MB log: {r}", r["file_mb"]);
+    }
+}

@@ -109,6 +109,10 @@ pub struct BenchRecordArgs {
     /// Seconds of writing through the log writer.
     #[arg(long, default_value_t = 3.0, value_parser = parse_seconds)]
     pub seconds: f64,
+    /// Also write a log of at least this many MB and measure the peak memory (RSS) of
+    /// `log info` and `rescore` reading it.
+    #[arg(long, value_name = "MB", value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    pub read_mb: Option<u64>,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,

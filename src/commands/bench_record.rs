@@ -1,6 +1,8 @@
 //! `trgail bench record`: the MCAP log writer's throughput on realistic
 //! rollout fragments (8 envs × 256 steps, Pusher's dimensions), against a raw
-//! sequential write of the same bytes in the same run.
+//! sequential write of the same bytes in the same run; with `--read-mb N`, also the peak
+//! memory (RSS) of `trgail log info` and `trgail rescore` on a log of at least N MB, against
+//! the file's size: the reader streams, so it stays far below the file.
 
 use crate::cli::BenchRecordArgs;
 use crate::record::LogWriter;
@@ -100,12 +102,11 @@ pub fn run(args: &BenchRecordArgs) -> anyhow::Result<()> {
         f.flush()?;
     }
     let raw_s = start.elapsed().as_secs_f64();
-    let _ = std::fs::remove_dir_all(&dir);
 
     let mb = bytes as f64 / 1e6;
     let mb_per_s = mb / log_s;
     let raw_mb_per_s = mb / raw_s;
-    let out = serde_json::json!({
+    let mut out = serde_json::json!({
         "messages": count,
         "message_bytes": msgs[0].len(),
         "seconds": log_s,
@@ -117,6 +118,12 @@ pub fn run(args: &BenchRecordArgs) -> anyhow::Result<()> {
         "raw_mb_per_s": raw_mb_per_s,
         "ratio": mb_per_s / raw_mb_per_s,
     });
+    let _ = std::fs::remove_file(&log_path);
+    let _ = std::fs::remove_file(&raw_path);
+    if let Some(read_mb) = args.read_mb {
+        out["read"] = reader_memory(&dir.join("read.mcap"), read_mb, &msgs)?;
+    }
+    let _ = std::fs::remove_dir_all(&dir);
     if args.json {
         super::print_json(&out)
     } else {
@@ -130,4 +137,66 @@ pub fn run(args: &BenchRecordArgs) -> anyhow::Result<()> {
         );
         Ok(())
     }
+}
+
+/// Writes a log of at least `mb` MB (the fragments `msgs`, and a policy snapshot every 100 of
+/// them), then runs `trgail log info` and `trgail rescore` on it as child processes and
+/// reports their peak RSS against the file size.
+fn reader_memory(path: &std::path::Path, mb: u64, msgs: &[Vec<u8>]) -> anyhow::Result<serde_json::Value> {
+    let spec = trgail_proto::NetSpec::new(trgail_actor::OBS_DIM as u32, trgail_actor::ACT_DIM as u32);
+    let ppo = trgail_learner::Ppo::new(trgail_learner::PpoConfig::default(), spec)?;
+    let mut w = LogWriter::create(path)?;
+    w.write_run_metadata(&crate::config::TrainConfig { algo: crate::config::Algo::Ppo, ..Default::default() })?;
+    let target = mb * 1_000_000;
+    let (mut i, mut t) = (0u64, trgail_proto::now_ns());
+    loop {
+        if i % 100 == 0 {
+            let snap = ppo.snapshot(Header::new("bench", "learner", i / 100))?;
+            let snap = trgail_proto::PolicySnapshot { version: i / 100, env_steps: i * 2048, ..snap };
+            w.write_sample("trgail/bench/policy", &encode(&snap)?, t)?;
+        }
+        w.write_sample("trgail/bench/rollout/actor-0", &msgs[(i % msgs.len() as u64) as usize], t)?;
+        i += 1;
+        t += 1_000_000;
+        if i % 64 == 0 {
+            w.flush()?;
+            if std::fs::metadata(path)?.len() >= target {
+                break;
+            }
+        }
+    }
+    w.finish()?;
+    let file_mb = std::fs::metadata(path)?.len() as f64 / 1e6;
+    let exe = std::env::current_exe().context("find the trgail binary")?;
+    let p = path.to_string_lossy().to_string();
+    let info = peak_rss_mb(&exe, &["log", "info", "--json", &p])?;
+    let rescore = peak_rss_mb(&exe, &["rescore", &p, "--episodes", "1", "--every", "10", "--json"])?;
+    let _ = std::fs::remove_file(path);
+    Ok(serde_json::json!({
+        "file_mb": file_mb,
+        "messages": i,
+        "log_info_peak_rss_mb": info,
+        "rescore_peak_rss_mb": rescore,
+        "log_info_rss_vs_file": info / file_mb,
+        "rescore_rss_vs_file": rescore / file_mb,
+    }))
+}
+
+/// Runs `exe args` to its end (its output discarded) and returns its peak resident set in MB.
+fn peak_rss_mb(exe: &std::path::Path, args: &[&str]) -> anyhow::Result<f64> {
+    let child = std::process::Command::new(exe)
+        .args(args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .with_context(|| format!("run trgail {}", args.join(" ")))?;
+    let mut status = 0;
+    // SAFETY: an all-zero rusage is a valid value of this plain C struct.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: waits for our own child; `status` and `usage` are valid for writes.
+    let pid = unsafe { libc::wait4(child.id() as libc::pid_t, &mut status, 0, &mut usage) };
+    anyhow::ensure!(pid > 0, "wait for trgail {}: {}", args.join(" "), std::io::Error::last_os_error());
+    anyhow::ensure!(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0, "trgail {} failed", args.join(" "));
+    // ru_maxrss is in KiB on Linux.
+    Ok(usage.ru_maxrss as f64 * 1024.0 / 1e6)
 }
