@@ -101,6 +101,10 @@ fn a_trgail_log_is_fully_understood_and_rescored_alone() {
     };
     assert_eq!(schema_of("/disc"), "trgail.DiscriminatorSnapshot");
     assert_eq!(schema_of("/expert"), "trgail.ExpertBatch");
+    // Every demonstration batch once, though it was published before the recorder's link to
+    // the expert stream was up (the recorder fetches it from the stream's queryable).
+    let experts = info["channels"].as_array().unwrap().iter().find(|c| c["topic"].as_str().unwrap().ends_with("/expert")).unwrap();
+    assert_eq!(experts["count"].as_u64(), Some(cfg.trajectories as u64), "{info}");
     assert_eq!(schema_of("/metrics/discriminator"), "trgail.DiscMetrics");
     assert_eq!(schema_of("/metrics/learner"), "trgail.UpdateReport");
     assert!(!info["disc_versions"].as_array().unwrap().is_empty(), "{info}");

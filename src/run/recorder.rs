@@ -1,12 +1,18 @@
 //! The recorder role: every sample under the run's key prefix (`trgail/<run>/**`) into one
 //! MCAP log ([`LogWriter`]), a chunk flushed at least every [`FLUSH_EVERY`] so a killed
 //! recorder loses at most that much.
+//!
+//! The demonstrations are published once, when the expert stream starts, possibly before
+//! this recorder's link to it is up (or before this recorder started): whenever an expert
+//! stream appears (its liveliness token), the recorder also asks its queryable for every batch
+//! and records those it has not seen.
 
 use super::Role;
 use crate::config::TrainConfig;
 use crate::record::LogWriter;
 use crate::transport::{Bus, ZenohArgs};
 use serde::Serialize;
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{sync_channel, Receiver, RecvTimeoutError};
@@ -16,6 +22,16 @@ use trgail_proto::now_ns;
 
 /// Longest time between two chunk flushes of the recorder.
 pub const FLUSH_EVERY: Duration = Duration::from_millis(500);
+
+/// How long the recorder waits for an expert stream's replies.
+const EXPERT_FETCH: Duration = Duration::from_millis(500);
+
+fn hash(bytes: &[u8]) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    bytes.hash(&mut h);
+    h.finish()
+}
 
 /// What a recording did.
 #[derive(Debug, Clone, Default, Serialize)]
@@ -46,6 +62,7 @@ pub struct RecorderRole {
     bus: Bus,
     sub: zenoh::pubsub::Subscriber<()>,
     rx: Receiver<Sample>,
+    experts: (zenoh::pubsub::Subscriber<()>, crate::transport::AliveEvents),
     file: PathBuf,
     /// Stop by itself after this long (`trgail record --seconds`).
     pub deadline: Option<Duration>,
@@ -66,7 +83,8 @@ impl RecorderRole {
         let sub = bus.subscribe_raw(&bus.keys().all(), move |key, bytes, _ts| {
             let _ = tx.send((key.to_string(), bytes, now_ns()));
         })?;
-        Ok(RecorderRole { writer, bus, sub, rx, file: out.to_path_buf(), deadline: None })
+        let experts = bus.watch_alive("expert")?;
+        Ok(RecorderRole { writer, bus, sub, rx, experts, file: out.to_path_buf(), deadline: None })
     }
 }
 
@@ -81,9 +99,29 @@ impl Role for RecorderRole {
         let mut last_flush = Instant::now();
         let mut dirty = false;
         let mut result = Ok(());
+        let expert_key = self.bus.keys().expert();
+        // Hashes of the expert batches recorded, so a fetched batch is not recorded twice.
+        let mut experts_seen = HashSet::new();
         while !stop.load(Ordering::Relaxed) && !deadline.is_some_and(|d| Instant::now() >= d) {
+            while let Ok((_, true)) = self.experts.1.try_recv() {
+                for (key, bytes) in self.bus.fetch_raw(&expert_key, EXPERT_FETCH) {
+                    if experts_seen.insert(hash(&bytes)) {
+                        let t = now_ns();
+                        if let Err(e) = self.writer.write_sample(&key, &bytes, t) {
+                            result = Err(e);
+                        }
+                        dirty = true;
+                    }
+                }
+            }
+            if result.is_err() {
+                break;
+            }
             match self.rx.recv_timeout(Duration::from_millis(50)) {
                 Ok((key, bytes, t)) => {
+                    if key == expert_key && !experts_seen.insert(hash(&bytes)) {
+                        continue;
+                    }
                     if let Err(e) = self.writer.write_sample(&key, &bytes, t) {
                         result = Err(e);
                         break;

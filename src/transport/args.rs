@@ -62,6 +62,12 @@ impl ZenohArgs {
         set(&mut c, "mode", format!("{:?}", self.mode))?;
         if self.zenoh_config.is_none() {
             set(&mut c, "scouting/multicast/enabled", "false".into())?;
+            // Return from `open` once the configured endpoints are connected instead of waiting
+            // the scouting delay for peers learned by gossip: every such link on loopback is up
+            // within milliseconds, yet zenoh 1.10 often missed its start condition, waited the
+            // whole 500 ms and warned "Scouting delay elapsed" (twice per `trgail train`). The
+            // roles wait for what they need themselves (snapshot queries, liveliness).
+            set(&mut c, "open/return_conditions/connect_scouted", "false".into())?;
         }
         let endpoints = |v: &[String]| -> anyhow::Result<String> {
             for e in v {

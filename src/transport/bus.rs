@@ -228,6 +228,12 @@ impl Bus {
     /// Every reply of the queryables on `key` within `timeout`, in arrival order, decoded.
     /// Replies are not consolidated: several replies on one key all arrive.
     pub fn fetch_all<M: Message>(&self, key: &str, timeout: Duration) -> Vec<Result<M, DecodeError>> {
+        self.fetch_raw(key, timeout).iter().map(|(_, bytes)| decode::<M>(bytes)).collect()
+    }
+
+    /// Every reply of the queryables on `key` within `timeout` as `(key, bytes)`, in arrival
+    /// order, undecoded.
+    pub fn fetch_raw(&self, key: &str, timeout: Duration) -> Vec<(String, Vec<u8>)> {
         let Ok(replies) = self
             .session
             .get(key.to_string())
@@ -240,7 +246,7 @@ impl Bus {
         let mut out = Vec::new();
         while let Ok(reply) = replies.recv() {
             if let Ok(sample) = reply.result() {
-                out.push(decode::<M>(&sample.payload().to_bytes()));
+                out.push((sample.key_expr().to_string(), sample.payload().to_bytes().into_owned()));
             }
         }
         out

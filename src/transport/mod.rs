@@ -14,7 +14,7 @@ mod inbox;
 mod roles;
 
 pub use args::{free_port, ZenohArgs};
-pub use bus::{Bus, Incoming, LatestPublisher, LatestSlot, SharedSet};
+pub use bus::{AliveEvents, Bus, Incoming, LatestPublisher, LatestSlot, SharedSet};
 pub use disc_link::DiscLink;
 pub use expert_server::ExpertServer;
 pub use inbox::{FetchPolicy, SnapshotInbox, Versioned};
