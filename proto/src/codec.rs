@@ -16,7 +16,8 @@ use bincode::enc::write::Writer;
 
 use crate::error::{DecodeError, EncodeError};
 use crate::header::PROTOCOL_VERSION;
-use crate::message::{AnyMessage, Message};
+use crate::any::AnyMessage;
+use crate::message::Message;
 use crate::{DiscriminatorSnapshot, EpisodeSummary, ExpertBatch, PolicySnapshot, RolloutFragment};
 
 /// First four bytes of every encoded message.

@@ -66,6 +66,7 @@
 //! tests in other crates. Random snapshots hold opaque weight bytes; `trgail-nets` makes
 //! loadable ones.
 
+mod any;
 mod codec;
 mod disc_metrics;
 mod disc_snapshot;
@@ -91,7 +92,8 @@ pub use fragment::{
 };
 pub use header::{now_ns, Header, PROTOCOL_VERSION};
 pub use keys::{validate_segment, Keys, MAX_SEGMENT_LEN, ROOT};
-pub use message::{kind, AnyMessage, Message};
+pub use any::{kind_name, AnyMessage, ALL_KINDS};
+pub use message::{kind, Message};
 pub use snapshot::PolicySnapshot;
 pub use expert::ExpertBatch;
 pub use disc_snapshot::DiscriminatorSnapshot;

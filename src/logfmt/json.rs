@@ -61,7 +61,7 @@ pub fn json_schema_for(topic: &str) -> Option<(&'static str, Value)> {
     } else if topic.ends_with(&format!("/metrics/{}", trgail_proto::DISC_METRICS_ROLE)) {
         (DISC_METRICS, serde_json::to_value(trgail_proto::DiscMetrics::default()).ok()?)
     } else if topic.contains("/episodes/") && topic.ends_with("/json") {
-        (EPISODE_MIRROR, crate::record::writer::episode_json(&sample_episode()))
+        (EPISODE_MIRROR, episode_json(&sample_episode()))
     } else {
         return None;
     };
@@ -69,6 +69,15 @@ pub fn json_schema_for(topic: &str) -> Option<(&'static str, Value)> {
     // The top level is always an object.
     schema["type"] = json!("object");
     Some((name, schema))
+}
+
+/// The JSON mirror of an episode summary.
+pub fn episode_json(s: &trgail_proto::EpisodeSummary) -> serde_json::Value {
+    serde_json::json!({
+        "score": s.score, "ret": s.ret, "task_return": s.task_return, "length": s.length,
+        "success": s.success, "policy_version": s.policy_version, "env": s.env,
+        "sender": s.header.sender, "seq": s.header.seq, "time_ns": s.header.time_ns,
+    })
 }
 
 fn sample_episode() -> trgail_proto::EpisodeSummary {

@@ -19,7 +19,7 @@
 pub mod json;
 mod run_metadata;
 
-pub use json::{check_json, json_schema_for};
+pub use json::{check_json, episode_json, json_schema_for};
 pub use run_metadata::{model_sha256, RunMetadata, RUN_METADATA};
 
 use trgail_proto::PROTOCOL_VERSION;

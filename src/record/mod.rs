@@ -16,7 +16,7 @@ pub use writer::{LogWriter, WriterStats};
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
-use trgail_proto::{decode_any, kind, peek_kind, AnyMessage};
+use trgail_proto::{decode_any, kind_name, peek_kind, AnyMessage};
 
 /// Per-channel counts of a log.
 #[derive(Debug, Clone, Default)]
@@ -181,7 +181,7 @@ fn check_message(m: &LogMessage<'_>, li: &mut LogInfo) -> Check {
             return Check::Error(format!("protocol version {version} on a trgail/{channel_version} channel"));
         }
         li.protocol_versions.insert(version);
-        if kind::name(k).is_none() {
+        if kind_name(k).is_none() {
             return Check::Unknown;
         }
         match decode_any(m.data) {

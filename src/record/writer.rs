@@ -11,9 +11,9 @@ use std::collections::{BTreeMap, HashMap};
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::Path;
-use trgail_proto::{decode, kind, peek_kind, EpisodeSummary};
+use trgail_proto::{decode, kind, kind_name, peek_kind, EpisodeSummary};
 
-use crate::logfmt::{json_schema_for, schema_name, FIELDS_ENCODING};
+use crate::logfmt::{episode_json, json_schema_for, schema_name, FIELDS_ENCODING};
 
 /// Message encoding of channels whose payloads are neither trgail nor JSON.
 pub const OCTET_STREAM: &str = "application/octet-stream";
@@ -66,15 +66,6 @@ pub fn fields_description(type_name: &str, version: u16) -> String {
         "fields": fields,
     })
     .to_string()
-}
-
-/// The JSON mirror of an episode summary.
-pub fn episode_json(s: &EpisodeSummary) -> serde_json::Value {
-    serde_json::json!({
-        "score": s.score, "ret": s.ret, "task_return": s.task_return, "length": s.length,
-        "success": s.success, "policy_version": s.policy_version, "env": s.env,
-        "sender": s.header.sender, "seq": s.header.seq, "time_ns": s.header.time_ns,
-    })
 }
 
 /// Counters of a [`LogWriter`].
@@ -153,7 +144,7 @@ impl LogWriter {
             return Ok(*c);
         }
         let mut episode = false;
-        let id = match peek_kind(data).ok().and_then(|(v, k)| kind::name(k).map(|t| (v, k, t))) {
+        let id = match peek_kind(data).ok().and_then(|(v, k)| kind_name(k).map(|t| (v, k, t))) {
             Some((version, k, t)) => {
                 episode = k == kind::EPISODE_SUMMARY;
                 let schema = self.w.add_schema(&schema_name(t), FIELDS_ENCODING, fields_description(t, version).as_bytes())?;

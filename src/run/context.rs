@@ -1,14 +1,8 @@
-//! [`RunContext`]: what every role of a run is built from, and the builder methods that start
-//! each role from it and its zenoh arguments.
+//! [`RunContext`]: what every role of a run is built from (its methods that start each role
+//! are in `start.rs`, beside the roles).
 
-use super::actor::{ActorPlacement, ActorRole};
-use super::discriminator::DiscRole;
-use super::expert_stream::ExpertStream;
-use super::learner::LearnerRole;
-use super::recorder::RecorderRole;
 use super::{IDLE_TIMEOUT_S, LEARNER_TIMEOUT_S};
 use crate::config::TrainConfig;
-use crate::transport::ZenohArgs;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Duration;
@@ -80,31 +74,5 @@ impl RunContext {
             anyhow::bail!("the {} model was given for a {} run", tm.task, cfg.task);
         }
         Ok(RunContext { cfg, tm, run_dir: run_dir.to_path_buf(), timeouts })
-    }
-
-    /// The learner, resumed from the checkpoint directory `resume` if given; `progress`
-    /// draws a progress bar instead of log lines.
-    pub fn learner(&self, zenoh: &ZenohArgs, resume: Option<&Path>, progress: bool) -> anyhow::Result<LearnerRole> {
-        LearnerRole::start(self, zenoh, resume, progress)
-    }
-
-    /// The discriminator, resumed from the discriminator checkpoint `resume` if given.
-    pub fn discriminator(&self, zenoh: &ZenohArgs, resume: Option<&Path>) -> anyhow::Result<DiscRole> {
-        DiscRole::start(self, zenoh, resume)
-    }
-
-    /// The expert stream of the run's demonstrations.
-    pub fn expert_stream(&self, zenoh: &ZenohArgs) -> anyhow::Result<ExpertStream> {
-        ExpertStream::start(self, zenoh)
-    }
-
-    /// One actor, placed by `placement` (its id, seed index, backpressure).
-    pub fn actor(&self, zenoh: &ZenohArgs, placement: ActorPlacement) -> anyhow::Result<ActorRole> {
-        ActorRole::start(self, zenoh, placement)
-    }
-
-    /// A recorder of the run's traffic into the MCAP file `out`.
-    pub fn recorder(&self, zenoh: &ZenohArgs, out: &Path) -> anyhow::Result<RecorderRole> {
-        RecorderRole::start(zenoh, out, Some(&self.cfg))
     }
 }

@@ -21,6 +21,7 @@ pub mod monitor;
 pub mod plot;
 pub mod recorder;
 mod role;
+mod start;
 
 pub use context::{RunContext, Timeouts};
 pub use role::{join_all, spawn, Role, Running};

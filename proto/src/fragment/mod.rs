@@ -4,6 +4,8 @@
 //! flat index `t * n_envs + e`, and its row of an `[steps, n_envs, d]` array starts at
 //! `(t * n_envs + e) * d`.
 
+mod checks;
+
 use serde::{Deserialize, Serialize};
 
 use crate::error::ValidationError;
@@ -171,7 +173,7 @@ impl Message for RolloutFragment {
     }
 
     fn validate(&self) -> Result<(), ValidationError> {
-        crate::validate::validate_fragment(self)
+        checks::validate_fragment(self)
     }
 
     fn size_hint(&self) -> usize {
