@@ -9,9 +9,9 @@ use trgail_proto::SendError;
 #[derive(Debug, Error)]
 #[non_exhaustive]
 pub enum DiscError {
-    /// A candle tensor op failed.
+    /// A candle tensor op failed (boxed: candle's error is large, and errors travel by value).
     #[error("tensor op failed: {0}")]
-    Candle(#[from] candle_core::Error),
+    Candle(#[source] Box<candle_core::Error>),
     /// Initialisation, the optimizer or weight handling in proto's `nets` failed (a
     /// non-finite gradient norm is [`NetError::NonFiniteGradNorm`]: the step was refused, only
     /// the batch sampler's state advanced).
@@ -50,4 +50,10 @@ pub enum DiscError {
     /// The transport refused to carry a message (from a [`DiscIo`](crate::DiscIo)).
     #[error("transport: {0}")]
     Transport(#[from] SendError),
+}
+
+impl From<candle_core::Error> for DiscError {
+    fn from(e: candle_core::Error) -> Self {
+        DiscError::Candle(Box::new(e))
+    }
 }

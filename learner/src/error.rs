@@ -25,9 +25,9 @@ pub enum LearnerError {
     Candle {
         /// What was being done.
         context: &'static str,
-        /// candle's error.
+        /// candle's error (boxed: it is large, and errors travel by value).
         #[source]
-        source: candle_core::Error,
+        source: Box<candle_core::Error>,
     },
     /// An array passed to a learner function has the wrong length.
     #[error("{what} has {got} elements, expected {expected}")]
@@ -110,6 +110,6 @@ pub enum LearnerError {
 impl LearnerError {
     /// A closure wrapping a candle error with `context`, for `map_err`.
     pub(crate) fn candle(context: &'static str) -> impl FnOnce(candle_core::Error) -> Self {
-        move |source| Self::Candle { context, source }
+        move |source| Self::Candle { context, source: Box::new(source) }
     }
 }

@@ -50,7 +50,7 @@ pub fn disc_layer_dims(in_dim: usize, hidden: &[usize]) -> Vec<(usize, usize)> {
 #[inline(always)]
 pub fn disc_action(v: f32, lo: f32, hi: f32) -> f32 {
     let half = 0.5 * (hi - lo);
-    if v.is_nan() || !(half > 0.0) {
+    if v.is_nan() || half.is_nan() || half <= 0.0 {
         return 0.0;
     }
     let mid = 0.5 * (hi + lo);

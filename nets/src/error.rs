@@ -83,15 +83,15 @@ pub enum NetError {
     Candle {
         /// What was being done.
         context: &'static str,
-        /// The candle error.
+        /// The candle error (boxed: it is large, and errors travel by value).
         #[source]
-        source: candle_core::Error,
+        source: Box<candle_core::Error>,
     },
 }
 
 impl NetError {
     /// A closure wrapping a candle error with `context`, for `map_err`.
     pub fn candle(context: &'static str) -> impl FnOnce(candle_core::Error) -> Self {
-        move |source| Self::Candle { context, source }
+        move |source| Self::Candle { context, source: Box::new(source) }
     }
 }

@@ -25,11 +25,11 @@ pub fn tensors_to_bytes(tensors: &[(String, Tensor)]) -> Result<Vec<u8>, NetErro
         if !matches!(t.device(), Device::Cpu) || t.dtype() != candle_core::DType::F32 {
             return Err(NetError::Candle {
                 context: "serializing weights",
-                source: candle_core::Error::Msg(format!(
+                source: Box::new(candle_core::Error::Msg(format!(
                     "only f32 CPU tensors are serialized, got {:?} on {:?}",
                     t.dtype(),
                     t.device().location()
-                )),
+                ))),
             });
         }
     }

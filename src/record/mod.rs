@@ -120,12 +120,11 @@ pub fn info(path: &Path) -> anyhow::Result<LogInfo> {
         bytes: reader.len(),
         ..LogInfo::default()
     };
-    match reader.metadata(crate::logfmt::RUN_METADATA)? {
-        Some(m) => match crate::logfmt::RunMetadata::from_map(&m) {
+    if let Some(m) = reader.metadata(crate::logfmt::RUN_METADATA)? {
+        match crate::logfmt::RunMetadata::from_map(&m) {
             Ok(r) => li.run = Some(r),
             Err(e) => li.warn(format!("{e:#}")),
-        },
-        None => {}
+        }
     }
     let mut warned_unknown = BTreeSet::new();
     let end = reader.scan(|m| {

@@ -102,7 +102,7 @@ impl Role for RecorderRole {
         let expert_key = self.bus.keys().expert();
         // Hashes of the expert batches recorded, so a fetched batch is not recorded twice.
         let mut experts_seen = HashSet::new();
-        while !stop.load(Ordering::Relaxed) && !deadline.is_some_and(|d| Instant::now() >= d) {
+        while !stop.load(Ordering::Relaxed) && deadline.is_none_or(|d| Instant::now() < d) {
             while let Ok((_, true)) = self.experts.1.try_recv() {
                 for (key, bytes) in self.bus.fetch_raw(&expert_key, EXPERT_FETCH) {
                     if experts_seen.insert(hash(&bytes)) {
