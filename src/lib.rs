@@ -1,14 +1,23 @@
-//! trgail's root package: the CLI's commands and the process wiring of the
-//! roles (zenoh transport, learner/actor runners, run monitor, policy
-//! files). The binary (`src/main.rs`) only parses arguments and calls
-//! [`commands::run`]; end-to-end tests in `tests/` use these modules directly.
+//! trgail's root package: the one CLI binary's commands, the process wiring of the roles, the
+//! MCAP log format with its recorder and reader, and replay / rescore / export / benches. The
+//! binary (`src/main.rs`) only parses arguments and calls [`commands::run`]; end-to-end tests
+//! in `tests/` use these modules directly.
 //!
-//! Data flow of a training run: actors ([`run::actor`]) step MuJoCo and
-//! publish rollout fragments on `trgail/<run>/rollout/<actor>`; the learner
-//! ([`run::learner`]) consumes them, runs PPO and publishes policy snapshots
-//! on `trgail/<run>/policy` (also served to late joiners by a queryable);
-//! [`run::monitor`] turns episode summaries and update reports into
-//! `metrics.csv`, a progress bar and `curve.svg`.
+//! Data flow of a training run (every role started from one [`run::RunContext`]):
+//! - actors ([`run::actor`]) step MuJoCo and publish rollout fragments on
+//!   `trgail/<run>/rollout/<actor>` and episode summaries on `.../episodes/<actor>`;
+//! - the expert stream ([`run::expert_stream`]) publishes the demonstrations on `.../expert`;
+//! - the discriminator ([`run::discriminator`]) trains D on both streams and publishes
+//!   snapshots on `.../disc`;
+//! - the learner ([`run::learner`]) composes `w_task·r_task + w_il·ψ(D)`, runs PPO (or BC) and
+//!   publishes policy snapshots on `.../policy` (served to late joiners by a queryable);
+//!   [`run::monitor`] turns episode summaries and update reports into `metrics.csv`, a
+//!   progress bar and `curve.svg`;
+//! - the recorder ([`run::recorder`]) writes everything under `trgail/<run>/` to MCAP
+//!   ([`logfmt`], [`record`]), which `replay`, `rescore` and `export` read back.
+//!
+//! [`config`] is the run config (`D/config.toml`: one section per crate's settings), [`cli`]
+//! the flags that override it, [`transport`] the zenoh side of every role.
 
 pub mod cli;
 pub mod commands;

@@ -6,8 +6,9 @@
 //! element names (observation, rewards, reset). [`ArmEnv`] runs one seeded
 //! episode loop; [`VecEnv`] steps a batch of them across threads, auto-resetting
 //! at episode end and keeping the final observation for bootstrapping.
-//! [`RolloutWorker`] is the actor loop: latest policy snapshot in, rollout
-//! fragments and episode summaries out, through transport-agnostic traits.
+//! [`RolloutWorker`] (`worker.rs`) is the actor loop: latest policy snapshot in, rollout
+//! fragments and episode summaries out, through transport-agnostic traits. [`eval`] runs
+//! whole episodes of a batch policy (scripted, or a loaded snapshot) for evaluation.
 
 mod env;
 mod error;

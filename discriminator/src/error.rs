@@ -12,7 +12,7 @@ pub enum DiscError {
     /// A candle tensor op failed (boxed: candle's error is large, and errors travel by value).
     #[error("tensor op failed: {0}")]
     Candle(#[source] Box<candle_core::Error>),
-    /// Initialisation, the optimizer or weight handling in proto's `nets` failed (a
+    /// Initialisation, the optimizer or weight handling in `trgail-nets` failed (a
     /// non-finite gradient norm is [`NetError::NonFiniteGradNorm`]: the step was refused, only
     /// the batch sampler's state advanced).
     #[error(transparent)]

@@ -14,8 +14,8 @@
 //! ```
 //!
 //! - [`DiscriminatorNet`]: the MLP (tanh hidden layers, one logit), under `vb.pp("disc")`;
-//!   its tensor schema is proto's [`disc_tensors`](trgail_nets::disc_tensors).
-//! - [`Discriminator`]: net + observation normalizer + Adam (proto's
+//!   its tensor schema is nets' [`disc_tensors`](trgail_nets::disc_tensors).
+//! - [`Discriminator`]: net + observation normalizer + Adam (nets'
 //!   [`Adam`](trgail_nets::Adam): host-side moments, global gradient-norm clipping) +
 //!   expert set + agent ring buffer; [`Discriminator::train_step`] does one balanced BCE step
 //!   and returns [`Metrics`]; [`Discriminator::snapshot`] gives the wire message.
@@ -30,7 +30,7 @@
 //!   `[disc]`), inside [`DiscConfig`] with the task's dimensions and the seed.
 //!   [`DiscError`]: every failure (never a panic).
 //!
-//! The crate knows nothing about PPO: the learner scores transitions with proto's
+//! The crate knows nothing about PPO: the learner scores transitions with nets'
 //! [`DiscScorer`](trgail_nets::DiscScorer) (the same function as
 //! [`Discriminator::logits`], in plain Rust) and turns logits into the imitation reward
 //! (`log D = −softplus(−logit)`) itself.

@@ -1,4 +1,4 @@
-//! The discriminator's snapshot scores like the discriminator itself (through proto's
+//! The discriminator's snapshot scores like the discriminator itself (through nets'
 //! `DiscScorer` and through the wire codec), and a checkpoint resumes training bit for bit.
 
 use std::path::PathBuf;

@@ -1,24 +1,37 @@
-//! The trgail learner: PPO on rollout fragments, policy snapshots, checkpoints.
+//! The trgail learner: PPO on rollout fragments with the composed TRGAIL reward, behaviour
+//! cloning, policy snapshots, checkpoints.
 //!
 //! # Data flow
 //!
 //! ```text
-//! RolloutFragment × k ─┐   (obs, unclipped action, behaviour logp, rewards, done flags,
-//! composed rewards × k ┘    final observations; from actors, at most max_policy_lag old)
-//!        │
-//!        ▼  Ppo::update
+//! RolloutFragment × k (from actors, at most max_policy_lag old) ──┐
+//! DiscriminatorSnapshot (latest, from the discriminator) ─────────┤
+//!        ▼  RewardComposer::rewards (reward_composer.rs)
+//!  r = w_task·r_task + w_il(t)·clip(ψ(logit D(s, a)))   (ψ, schedules: reward.rs)
+//!        ▼  Ppo::update (ppo.rs)
 //!  ObsNormalizer.update(obs) ─► RewardScaler.scale (per sender stream)
 //!        ─► V(s), V(s') with the value net ─► gae() per fragment ─► one flat batch
 //!        ─► epochs × minibatches: ppo_loss() ─► backward ─► Adam (global-norm clip)
 //!        ▼
 //!  Ppo::snapshot ─► PolicySnapshot { version, spec, weights, obs_norm } ─► actors
 //!  Ppo::save_checkpoint / load_checkpoint ─► <dir>/{policy,value,optimizer}.safetensors, meta.json
+//!
+//! Demonstrations (bc, bc+ppo) ─► Bc::train (bc.rs): maximum likelihood into the same policy
 //! ```
 //!
-//! The math is in small pure modules with hand-computed tests: [`gae()`], [`ppo_loss`],
-//! [`RewardScaler`], [`Adam`]; the networks and the observation normalizer are shared with the
-//! actors through [`trgail_nets`]. [`LearnerService`] is the loop around [`Ppo`]: it
-//! takes fragments from a [`LearnerIo`], enforces the policy lag, updates and publishes.
+//! - The math is in small pure modules with hand-computed tests: [`gae()`], [`ppo_loss`],
+//!   [`RewardScaler`], [`compose`] and [`Psi`]; the networks, the observation normalizer and
+//!   Adam are shared with the actors and the discriminator through [`trgail_nets`].
+//! - [`RewardComposer`]: the batch's rewards from the latest discriminator snapshot
+//!   ([`RewardConfig`], built from the run config's [`RewardSettings`] and the algorithm's
+//!   weights), both parts' statistics and the task success rate of the adaptive schedule.
+//! - [`Bc`]: behaviour cloning of demonstrations into a [`Ppo`]'s policy ([`BcConfig`]).
+//! - [`LearnerService`] is the loop around [`Ppo`]: it takes fragments from a
+//!   [`LearnerIo`], enforces the policy lag, waits for the first discriminator snapshot,
+//!   runs the BC rounds ([`BcPlan`]), updates, publishes and reports ([`UpdateReport`]).
+//! - Settings: [`PpoConfig`] (`[ppo]`), [`BcConfig`] (`[bc]`), [`RewardSettings`]
+//!   (`[imitation]`), each a serde struct with its defaults in one `Default`.
+//! - [`LearnerError`]: every failure, matchable; nothing here panics on input.
 //!
 //! Threads: candle's CPU ops use a rayon pool, and for these small MLPs one thread is faster:
 //! a default update of 16,384 samples measured ~45–50k samples/s with `RAYON_NUM_THREADS=1`
