@@ -141,7 +141,8 @@ fn train_config_file_reruns_and_bad_configs_are_refused() {
 
 /// Every `[config KEY; default: VALUE]` in a role's `--help`.
 fn help_defaults(role: &str) -> Vec<(String, String)> {
-    let out = trgail(&[role, "--help"]);
+    let args: Vec<&str> = role.split(' ').chain(["--help"]).collect();
+    let out = trgail(&args);
     assert!(out.status.success());
     let text = String::from_utf8_lossy(&out.stdout).to_string();
     let mut found = Vec::new();
@@ -181,7 +182,7 @@ fn help_defaults_are_what_a_run_uses() {
     let _ = child.wait();
     let written: toml::Value = toml::from_str(&written).unwrap();
     let mut checked = 0;
-    for role in ["train", "learner", "discriminator", "actor", "expert-stream"] {
+    for role in ["train", "learner", "discriminator", "actor", "expert-stream", "bench train"] {
         for (key, shown) in help_defaults(role) {
             checked += 1;
             match toml_at(&written, &key) {

@@ -261,18 +261,9 @@ pub struct BenchTrainArgs {
     /// Seconds of training (and again of the no-learning baseline).
     #[arg(long, default_value_t = 20.0, value_parser = parse_seconds)]
     pub seconds: f64,
-    /// Actors.
-    #[arg(long, default_value_t = 2)]
-    pub actors: usize,
-    /// Environments per actor.
-    #[arg(long, default_value_t = 8)]
-    pub envs_per_actor: usize,
-    /// Steps per fragment, per env (train's default).
-    #[arg(long, default_value_t = 256)]
-    pub fragment_steps: usize,
-    /// Max policy lag (0 = synchronous).
-    #[arg(long, default_value_t = 1)]
-    pub max_policy_lag: u64,
+    /// The actors' shape, as in `train`.
+    #[command(flatten)]
+    pub actor: settings::ActorSettings,
     /// Run directory for the training part [default: a temporary directory].
     #[arg(long)]
     pub run_dir: Option<PathBuf>,

@@ -32,18 +32,15 @@ use trgail_proto::Header;
 
 /// Runs both measurements and prints them.
 pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
-    let cfg = TrainConfig {
+    let mut cfg = TrainConfig {
         algo: args.algo,
         task: args.task.name().into(),
         steps: u64::MAX / 2,
-        actors: args.actors,
-        envs_per_actor: args.envs_per_actor,
-        fragment_steps: args.fragment_steps,
-        max_policy_lag: args.max_policy_lag,
         checkpoint_every: 0,
         eval_episodes: 1,
         ..TrainConfig::default()
     };
+    args.actor.apply(&mut cfg);
     cfg.validate()?;
     let tmp;
     let run_dir = match &args.run_dir {
@@ -69,10 +66,10 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
     let mut v = json!({
         "task": args.task.name(),
         "algo": cfg.algo.name(),
-        "actors": args.actors,
-        "envs_per_actor": args.envs_per_actor,
-        "fragment_steps": args.fragment_steps,
-        "max_policy_lag": args.max_policy_lag,
+        "actors": cfg.actors,
+        "envs_per_actor": cfg.envs_per_actor,
+        "fragment_steps": cfg.fragment_steps,
+        "max_policy_lag": cfg.max_policy_lag,
         "seconds": args.seconds,
         "env_steps_per_s": e2e,
         "pure_env_steps_per_s": pure,

@@ -3,7 +3,7 @@
 use super::{load_task, print_json};
 use crate::cli::EvalArgs;
 use crate::policy_file;
-use crate::run::evaluate::evaluate;
+use crate::run::evaluate::{evaluate, EvalPlan};
 use anyhow::Context;
 use std::collections::BTreeMap;
 use trgail_learner::Ppo;
@@ -29,7 +29,8 @@ pub fn load_policy_with_meta(path: &std::path::Path) -> anyhow::Result<(PolicySn
 pub fn run(args: &EvalArgs) -> anyhow::Result<()> {
     let tm = load_task(&args.task)?;
     let snap = load_policy(&args.policy)?;
-    let r = evaluate(&tm, &snap, args.episodes, args.seed, args.stochastic, args.envs, args.threads)?;
+    let plan = EvalPlan { episodes: args.episodes, seed: args.seed, stochastic: args.stochastic, envs: args.envs, threads: args.threads };
+    let r = evaluate(&tm, &snap, plan)?;
     if args.json {
         let mut v = serde_json::to_value(&r)?;
         v["task"] = tm.task.name().into();

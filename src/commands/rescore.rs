@@ -5,7 +5,7 @@ use crate::cli::RescoreArgs;
 use crate::config::TrainConfig;
 use crate::logfmt::{model_sha256, schema_name, RunMetadata, RUN_METADATA};
 use crate::record::LogReader;
-use crate::run::evaluate::evaluate;
+use crate::run::evaluate::{evaluate, EvalPlan};
 use crate::run::plot::{write_curve, CurvePoint};
 use anyhow::Context;
 use serde_json::json;
@@ -57,7 +57,7 @@ pub fn run(args: &RescoreArgs) -> anyhow::Result<()> {
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(snap) = chosen.get(i) else { break };
                 let envs = (args.episodes as usize).min(10);
-                match evaluate(&tm, snap, args.episodes as usize, args.seed, false, envs, 1) {
+                match evaluate(&tm, snap, EvalPlan { envs, threads: 1, ..EvalPlan::deterministic(args.episodes as usize, args.seed) }) {
                     Ok(r) => {
                         results.lock().unwrap_or_else(|p| p.into_inner()).insert(snap.version, (snap.env_steps, r));
                     }

@@ -2,9 +2,10 @@
 
 use super::{Role, RunContext};
 use crate::transport::{actor_links, Bus, PolicyInbox, RolloutOutbox, ZenohArgs};
-use std::sync::atomic::{AtomicBool, Ordering};
+use super::watch::watch_learner;
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 use trgail_actor::{env_seed, Credits, RolloutWorker, WorkerConfig, WorkerStats};
 
 /// Where one actor stands in its run.
@@ -81,10 +82,7 @@ impl Role for ActorRole {
     /// Steps and publishes until `stop` is set, `max_fragments` are sent, or the learner has
     /// been gone `learner_timeout` after being seen.
     fn run(mut self, stop: Arc<AtomicBool>) -> anyhow::Result<WorkerStats> {
-        let _watch = match self.learner_timeout {
-            Some(t) => Some(watch_learner(&self.bus, t, stop.clone())?),
-            None => None,
-        };
+        let _watch = watch_learner(&self.bus, self.learner_timeout, stop.clone())?;
         let stats = self
             .worker
             .run(&mut self.inbox, &mut self.outbox, &stop)
@@ -96,36 +94,6 @@ impl Role for ActorRole {
         }
         Ok(stats)
     }
-}
-
-/// Sets `stop` once the learner, having been alive, is gone for `timeout`.
-pub fn watch_learner(bus: &Bus, timeout: Duration, stop: Arc<AtomicBool>) -> anyhow::Result<zenoh::pubsub::Subscriber<()>> {
-    let (sub, rx) = bus.watch_alive("learner")?;
-    std::thread::Builder::new().name("learner-watch".into()).spawn(move || {
-        let mut alive = 0i64;
-        let mut gone_since: Option<Instant> = None;
-        while !stop.load(Ordering::Relaxed) {
-            match rx.recv_timeout(Duration::from_millis(100)) {
-                Ok((_, true)) => {
-                    alive += 1;
-                    gone_since = None;
-                }
-                Ok((_, false)) => {
-                    alive -= 1;
-                    if alive <= 0 {
-                        gone_since = Some(Instant::now());
-                    }
-                }
-                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
-                Err(_) => return,
-            }
-            if gone_since.is_some_and(|t| t.elapsed() > timeout) {
-                tracing::info!("the learner is gone: stopping");
-                stop.store(true, Ordering::Relaxed);
-            }
-        }
-    })?;
-    Ok(sub)
 }
 
 #[cfg(test)]

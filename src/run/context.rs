@@ -55,14 +55,16 @@ pub struct RunContext {
 }
 
 impl RunContext {
-    /// Validates `cfg` and loads its task model ([`TrainConfig::task_model`]).
+    /// Validates `cfg` and loads its task model ([`TrainConfig::task_model`]). The run has
+    /// one seed: `ppo.seed` (network init, minibatch shuffles) becomes `cfg.seed`, so every
+    /// role, `config.toml` and the log's metadata hold the same config.
     pub fn new(cfg: TrainConfig, run_dir: &Path, timeouts: Timeouts) -> anyhow::Result<RunContext> {
-        cfg.validate()?;
         let tm = cfg.task_model()?;
-        Ok(RunContext { cfg, tm, run_dir: run_dir.to_path_buf(), timeouts })
+        RunContext::with_model(cfg, tm, run_dir, timeouts)
     }
 
     /// [`Self::new`] with a task model the caller already loaded; it must be `cfg.task`'s.
+    /// The seed is made one, as [`Self::new`] says.
     pub fn with_model(
         cfg: TrainConfig,
         tm: Arc<TaskModel>,
@@ -70,6 +72,7 @@ impl RunContext {
         timeouts: Timeouts,
     ) -> anyhow::Result<RunContext> {
         cfg.validate()?;
+        let cfg = TrainConfig { ppo: trgail_learner::PpoConfig { seed: cfg.seed, ..cfg.ppo.clone() }, ..cfg };
         if tm.task.name() != cfg.task {
             anyhow::bail!("the {} model was given for a {} run", tm.task, cfg.task);
         }

@@ -1,7 +1,7 @@
 //! The discriminator role: a [`DiscService`] wired to zenoh, with its checkpoints under
 //! `D/disc/`.
 
-use super::actor::watch_learner;
+use super::watch::watch_learner;
 use super::{Role, RunContext};
 use crate::config::TrainConfig;
 use crate::transport::{Bus, DiscLink, ZenohArgs};
@@ -67,10 +67,7 @@ impl Role for DiscRole {
     /// Trains until `stop` is set, input stops, or (with a learner timeout) the learner is
     /// gone; writes the final checkpoint.
     fn run(mut self, stop: Arc<AtomicBool>) -> anyhow::Result<DiscSummary> {
-        let _watch = match self.learner_timeout {
-            Some(t) => Some(watch_learner(&self.bus, t, stop.clone())?),
-            None => None,
-        };
+        let _watch = watch_learner(&self.bus, self.learner_timeout, stop.clone())?;
         Ok(self.service.run(&mut self.link, &stop)?)
     }
 }

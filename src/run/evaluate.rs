@@ -24,19 +24,33 @@ pub struct EvalResult {
     pub scores: Vec<u32>,
 }
 
-/// Runs `episodes` episodes of `snap` on `tm` (deterministic unless `stochastic`).
-pub fn evaluate(
-    tm: &Arc<TaskModel>,
-    snap: &PolicySnapshot,
-    episodes: usize,
-    seed: u64,
-    stochastic: bool,
-    envs: usize,
-    threads: usize,
-) -> anyhow::Result<EvalResult> {
+/// How to evaluate a policy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EvalPlan {
+    /// Episodes to run.
+    pub episodes: usize,
+    /// Seed of the resets (and of the action noise when `stochastic`).
+    pub seed: u64,
+    /// Sample actions instead of taking the mean.
+    pub stochastic: bool,
+    /// Environments side by side.
+    pub envs: usize,
+    /// Threads stepping them.
+    pub threads: usize,
+}
+
+impl EvalPlan {
+    /// `episodes` deterministic episodes from `seed`, 10 environments on 2 threads.
+    pub fn deterministic(episodes: usize, seed: u64) -> EvalPlan {
+        EvalPlan { episodes, seed, stochastic: false, envs: 10, threads: 2 }
+    }
+}
+
+/// Runs `plan.episodes` episodes of `snap` on `tm`.
+pub fn evaluate(tm: &Arc<TaskModel>, snap: &PolicySnapshot, plan: EvalPlan) -> anyhow::Result<EvalResult> {
     let policy = InferencePolicy::from_snapshot(snap)?;
-    let mut policy = SnapshotPolicy::new(policy, !stochastic, seed);
-    let eps = run_episodes(tm.clone(), &mut policy, episodes, envs, threads, seed)?;
+    let mut policy = SnapshotPolicy::new(policy, !plan.stochastic, plan.seed);
+    let eps = run_episodes(tm.clone(), &mut policy, plan.episodes, plan.envs, plan.threads, plan.seed)?;
     let n = eps.len().max(1) as f64;
     let scores: Vec<u32> = eps.iter().map(|e| e.score).collect();
     let mean = scores.iter().map(|&s| s as f64).sum::<f64>() / n;

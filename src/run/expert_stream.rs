@@ -1,7 +1,7 @@
 //! The expert-stream role: the run's demonstrations (its `demos` file, or the shipped ones)
 //! on the run's expert key, served to late joiners, until stopped.
 
-use super::actor::watch_learner;
+use super::watch::watch_learner;
 use super::{Role, RunContext};
 use crate::transport::{Bus, ExpertServer, ZenohArgs};
 use serde::Serialize;
@@ -48,10 +48,7 @@ impl Role for ExpertStream {
 
     /// Serves until `stop` is set (or, with a learner timeout, the learner is gone).
     fn run(self, stop: Arc<AtomicBool>) -> anyhow::Result<ExpertSummary> {
-        let _watch = match self.learner_timeout {
-            Some(t) => Some(watch_learner(&self.bus, t, stop.clone())?),
-            None => None,
-        };
+        let _watch = watch_learner(&self.bus, self.learner_timeout, stop.clone())?;
         while !stop.load(Ordering::Relaxed) {
             std::thread::sleep(Duration::from_millis(50));
         }

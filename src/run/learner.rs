@@ -1,7 +1,7 @@
 //! The learner role: PPO over zenoh, plus what a run leaves on disk
 //! (config.toml, checkpoints/, metrics.csv, summary.json, curve.svg).
 
-use super::evaluate::{evaluate, EvalResult};
+use super::evaluate::{evaluate, EvalPlan, EvalResult};
 use super::monitor::Monitor;
 use super::plot::write_curve;
 use super::{Role, RunContext};
@@ -92,12 +92,7 @@ impl LearnerRole {
     /// checkpoints/); resumes from the checkpoint directory `resume` if given. The final
     /// evaluation steps `ctx`'s task model; `progress` draws a progress bar.
     pub fn start(ctx: &RunContext, zenoh: &ZenohArgs, resume: Option<&Path>, progress: bool) -> anyhow::Result<LearnerRole> {
-        let (run_dir, tm, idle_timeout) = (&ctx.run_dir, ctx.tm.clone(), ctx.timeouts.idle);
-        // One seed for the run: the network init and minibatch shuffles follow it too.
-        let cfg = &TrainConfig {
-            ppo: trgail_learner::PpoConfig { seed: ctx.cfg.seed, ..ctx.cfg.ppo.clone() },
-            ..ctx.cfg.clone()
-        };
+        let (cfg, run_dir, tm, idle_timeout) = (&ctx.cfg, &ctx.run_dir, ctx.tm.clone(), ctx.timeouts.idle);
         std::fs::create_dir_all(run_dir.join("checkpoints"))
             .with_context(|| format!("cannot create run directory {}", run_dir.display()))?;
         std::fs::write(run_dir.join("config.toml"), cfg.to_toml()?)
@@ -177,7 +172,7 @@ impl Role for LearnerRole {
         };
         let cfg = &self.cfg;
         let eval = |snap: &PolicySnapshot| -> anyhow::Result<EvalResult> {
-            evaluate(&self.tm, snap, cfg.eval_episodes.max(1), 1_000_000 + cfg.seed, false, 10, 2)
+            evaluate(&self.tm, snap, EvalPlan::deterministic(cfg.eval_episodes.max(1), 1_000_000 + cfg.seed))
         };
         let final_eval = eval(&final_snap)?;
         let best_eval = eval(&best_snap)?;

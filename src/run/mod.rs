@@ -22,6 +22,7 @@ pub mod plot;
 pub mod recorder;
 mod role;
 mod start;
+mod watch;
 
 pub use context::{RunContext, Timeouts};
 pub use role::{join_all, spawn, Role, Running};
