@@ -170,7 +170,7 @@ fn reader_memory(path: &std::path::Path, mb: u64, msgs: &[Vec<u8>]) -> anyhow::R
     let exe = std::env::current_exe().context("find the trgail binary")?;
     let p = path.to_string_lossy().to_string();
     let info = peak_rss_mb(&exe, &["log", "info", "--json", &p])?;
-    let rescore = peak_rss_mb(&exe, &["rescore", &p, "--episodes", "1", "--every", "10", "--json"])?;
+    let rescore = peak_rss_mb(&exe, &["rescore", &p, "--every", "10", "--json"])?;
     let _ = std::fs::remove_file(path);
     Ok(serde_json::json!({
         "file_mb": file_mb,
