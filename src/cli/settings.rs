@@ -230,14 +230,14 @@ pub struct TrainOverrides {
 }
 
 impl TrainOverrides {
-    /// The config file (or defaults) with every given flag applied, validated.
+    /// The config file (or defaults) with every given flag applied. Not validated here: the
+    /// [`RunContext`](crate::run::RunContext) every role starts from validates it.
     pub fn resolve(&self) -> anyhow::Result<TrainConfig> {
         let mut c = self.run.load()?;
         self.actor.apply(&mut c);
         self.demos.apply(&mut c);
         self.algo.apply(&mut c);
         self.disc.apply(&mut c);
-        c.validate()?;
         Ok(c)
     }
 }

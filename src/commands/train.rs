@@ -66,7 +66,9 @@ pub fn expert_stream(args: &ExpertStreamArgs) -> anyhow::Result<()> {
     let mut cfg = args.run.load()?;
     args.demos.apply(&mut cfg);
     let timeouts = Timeouts::from_secs(crate::run::IDLE_TIMEOUT_S, Some(args.learner_timeout.learner_timeout));
-    let ctx = RunContext::new(cfg, &default_run_dir(&TrainConfig::default()), timeouts)?;
+    // These roles write nothing; the directory is the one a run of this config would use.
+    let run_dir = default_run_dir(&cfg);
+    let ctx = RunContext::new(cfg, &run_dir, timeouts)?;
     let stream = ctx.expert_stream(&args.zenoh)?;
     eprintln!("serving {} {} trajectories on run {:?}", stream.trajectories(), ctx.cfg.task, args.zenoh.run);
     let stop = Arc::new(AtomicBool::new(false));
@@ -85,7 +87,9 @@ pub fn actor(args: &ActorArgs) -> anyhow::Result<()> {
     let mut cfg = args.run.load()?;
     args.actor.apply(&mut cfg);
     let timeouts = Timeouts::from_secs(crate::run::IDLE_TIMEOUT_S, Some(args.learner_timeout.learner_timeout));
-    let ctx = RunContext::new(cfg, &default_run_dir(&TrainConfig::default()), timeouts)?;
+    // These roles write nothing; the directory is the one a run of this config would use.
+    let run_dir = default_run_dir(&cfg);
+    let ctx = RunContext::new(cfg, &run_dir, timeouts)?;
     let n = args.fragments_per_version;
     let placement = ActorPlacement {
         id: args.id.clone(),

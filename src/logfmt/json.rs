@@ -12,6 +12,8 @@
 //! and so may nested objects (an update report's `ppo` on a BC round).
 
 use serde_json::{json, Map, Value};
+use std::collections::BTreeMap;
+use std::sync::OnceLock;
 
 /// Schema name of the learner's update reports.
 pub const UPDATE_REPORT: &str = "trgail.UpdateReport";
@@ -48,27 +50,53 @@ fn schema_of_value(v: &Value) -> Value {
     }
 }
 
-/// The schema `(name, JSON Schema)` of the JSON channel `topic`, for the channels the project
-/// writes; `None` for any other JSON.
-pub fn json_schema_for(topic: &str) -> Option<(&'static str, Value)> {
-    let (name, sample) = if topic.ends_with("/metrics/learner") {
-        let sample = trgail_learner::UpdateReport {
+/// The schema name of the JSON channel `topic`, for the channels the project writes; `None`
+/// for any other JSON.
+fn schema_name_for(topic: &str) -> Option<&'static str> {
+    if topic.ends_with("/metrics/learner") {
+        Some(UPDATE_REPORT)
+    } else if topic.ends_with(&format!("/metrics/{}", trgail_proto::DISC_METRICS_ROLE)) {
+        Some(DISC_METRICS)
+    } else if topic.contains("/episodes/") && topic.ends_with("/json") {
+        Some(EPISODE_MIRROR)
+    } else {
+        None
+    }
+}
+
+/// The JSON Schema named `name` (one of the three above), derived once from a sample of its
+/// type.
+fn schema_named(name: &str) -> Option<&'static Value> {
+    static SCHEMAS: OnceLock<BTreeMap<&'static str, Value>> = OnceLock::new();
+    let schemas = SCHEMAS.get_or_init(|| {
+        let report = trgail_learner::UpdateReport {
             ppo: Some(Default::default()),
             bc: Some(Default::default()),
             ..Default::default()
         };
-        (UPDATE_REPORT, serde_json::to_value(sample).ok()?)
-    } else if topic.ends_with(&format!("/metrics/{}", trgail_proto::DISC_METRICS_ROLE)) {
-        (DISC_METRICS, serde_json::to_value(trgail_proto::DiscMetrics::default()).ok()?)
-    } else if topic.contains("/episodes/") && topic.ends_with("/json") {
-        (EPISODE_MIRROR, episode_json(&sample_episode()))
-    } else {
-        return None;
-    };
-    let mut schema = schema_of(name, &sample);
-    // The top level is always an object.
-    schema["type"] = json!("object");
-    Some((name, schema))
+        let samples = [
+            (UPDATE_REPORT, serde_json::to_value(report).expect("an update report serializes")),
+            (DISC_METRICS, serde_json::to_value(trgail_proto::DiscMetrics::default()).expect("metrics serialize")),
+            (EPISODE_MIRROR, episode_json(&sample_episode())),
+        ];
+        samples
+            .into_iter()
+            .map(|(name, sample)| {
+                let mut schema = schema_of(name, &sample);
+                // The top level is always an object.
+                schema["type"] = json!("object");
+                (name, schema)
+            })
+            .collect()
+    });
+    schemas.get(name)
+}
+
+/// The schema `(name, JSON Schema)` of the JSON channel `topic`, for the channels the project
+/// writes; `None` for any other JSON.
+pub fn json_schema_for(topic: &str) -> Option<(&'static str, &'static Value)> {
+    let name = schema_name_for(topic)?;
+    Some((name, schema_named(name)?))
 }
 
 /// The JSON mirror of an episode summary.
@@ -97,14 +125,8 @@ fn sample_episode() -> trgail_proto::EpisodeSummary {
 /// the project writes, every field of the type present with its type (numbers may be null).
 pub fn check_json(schema: &str, data: &[u8]) -> Result<(), String> {
     let v: Value = serde_json::from_slice(data).map_err(|e| format!("invalid JSON: {e}"))?;
-    let topic = match schema {
-        UPDATE_REPORT => "x/metrics/learner".to_string(),
-        DISC_METRICS => format!("x/metrics/{}", trgail_proto::DISC_METRICS_ROLE),
-        EPISODE_MIRROR => "x/episodes/a/json".to_string(),
-        _ => return Ok(()),
-    };
-    let Some((_, s)) = json_schema_for(&topic) else { return Ok(()) };
-    conforms(&v, &s, "").map_err(|e| format!("not a {schema}: {e}"))
+    let Some(s) = schema_named(schema) else { return Ok(()) };
+    conforms(&v, s, "").map_err(|e| format!("not a {schema}: {e}"))
 }
 
 /// Whether `v` has the shape `schema` describes (the subset [`schema_of`] writes).
