@@ -65,6 +65,17 @@ fn learner_discriminator_and_expert_stream_exchange_over_zenoh_with_a_late_discr
     assert!(!versions.is_empty() && versions.iter().all(|v| v.parse::<u64>().is_ok()), "{csv}");
     let il: Vec<f64> = column(&csv, "r_il").iter().map(|v| v.parse().unwrap()).collect();
     assert!(il.iter().all(|&v| v < 0.0), "log D of agent data is negative: {il:?}");
+    // The discriminator's own view is in every row once it has reported: accuracies and mean
+    // D within [0, 1], its learning rate the configured one, and ψ's clip share a fraction.
+    let number = |name: &str| -> Vec<f64> { column(&csv, name).iter().map(|v| v.parse().unwrap()).collect() };
+    for name in ["d_acc_agent", "d_acc_expert", "d_agent", "d_expert", "psi_clip_frac"] {
+        let values = number(name);
+        assert!(values.iter().all(|v| (0.0..=1.0).contains(v)), "{name}: {values:?}\n{csv}");
+    }
+    assert!(number("d_loss").iter().all(|v| v.is_finite() && *v > 0.0), "{csv}");
+    assert!(number("d_lr").iter().all(|&v| (v - cfg.disc.lr).abs() < 1e-9), "{csv}");
+    let svg = std::fs::read_to_string(dir.join("curve.svg")).unwrap();
+    assert!(svg.contains("discriminator: mean D"), "curve.svg has no D panel");
     // The discriminator checkpointed.
     assert!(dir.join("disc").join("latest").is_dir());
 }

@@ -50,7 +50,8 @@ pub use checkpoint::{
 pub use error::DiscError;
 pub use net::DiscriminatorNet;
 pub use service::{
-    DiscIncoming, DiscIo, DiscService, DiscServiceConfig, DiscSummary, MAX_BACKLOG_FRAGMENTS,
+    DiscIncoming, DiscIo, DiscService, DiscServiceConfig, DiscSummary, LrSchedule, RunPace,
+    MAX_BACKLOG_FRAGMENTS,
 };
 pub use settings::DiscSettings;
 pub use trainer::{DiscConfig, Discriminator, Metrics, DISC_ADAM_EPS};

@@ -1,6 +1,7 @@
 //! [`DiscService`]: the discriminator loop. Feeds agent fragments and expert batches into a
 //! [`Discriminator`], takes one training step per `samples_per_step` new agent transitions
-//! once expert data exists, publishes snapshots and reports [`DiscMetrics`] on a schedule,
+//! (the run's `disc.steps_per_update` steps per PPO update) once expert data exists, at a
+//! learning rate that may follow the policy's annealing, publishes snapshots and reports [`DiscMetrics`] on a schedule,
 //! checkpoints.
 //!
 //! Transport-agnostic: all I/O goes through [`DiscIo`].
@@ -88,21 +89,74 @@ pub struct DiscServiceConfig {
     pub idle_timeout: Duration,
     /// Stop after this many training steps of this run (for tests; `None` = no limit).
     pub max_steps: Option<u64>,
+    /// The learning rate: constant, or annealed with the policy's progress.
+    pub lr: LrSchedule,
+}
+
+/// The discriminator's learning rate over a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LrSchedule {
+    /// The same rate throughout.
+    Constant(f64),
+    /// `lr · (1 − progress)`, with progress `(v + 1) · samples_per_update / total_steps`
+    /// (capped at 1) for the newest policy version `v` seen in the agent data: the rate the
+    /// learner uses for the update that data goes into.
+    Linear {
+        /// The rate at the start.
+        lr: f64,
+        /// Agent samples per PPO update.
+        samples_per_update: u64,
+        /// The run's env-step budget.
+        total_steps: u64,
+    },
+}
+
+impl LrSchedule {
+    /// The rate while the newest agent data is from policy version `version`.
+    pub fn at(&self, version: u64) -> f64 {
+        match *self {
+            LrSchedule::Constant(lr) => lr,
+            LrSchedule::Linear { lr, samples_per_update, total_steps } => {
+                let done = (version + 1).saturating_mul(samples_per_update) as f64;
+                lr * (1.0 - (done / total_steps.max(1) as f64).min(1.0))
+            }
+        }
+    }
+}
+
+/// How a run paces the discriminator: the learner's update size and the run's budget.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunPace {
+    /// Agent samples per PPO update.
+    pub samples_per_update: usize,
+    /// The run's env-step budget.
+    pub total_steps: u64,
 }
 
 impl DiscServiceConfig {
-    /// The loop for `task` on the schedule of `settings` (`samples_per_step`,
-    /// `publish_every`), with no checkpoints and no step limit, stopping after `idle_timeout`
-    /// without input.
-    pub fn new(task: impl Into<String>, settings: &DiscSettings, idle_timeout: Duration) -> Self {
+    /// The loop for `task` on the schedule of `settings` (`steps_per_update` training steps
+    /// per PPO update of `pace.samples_per_update` samples, `publish_every`, `lr` and
+    /// `anneal_lr` over `pace.total_steps`), with no checkpoints and no step limit, stopping
+    /// after `idle_timeout` without input.
+    pub fn new(task: impl Into<String>, settings: &DiscSettings, pace: RunPace, idle_timeout: Duration) -> Self {
+        let lr = if settings.anneal_lr {
+            LrSchedule::Linear {
+                lr: settings.lr,
+                samples_per_update: pace.samples_per_update as u64,
+                total_steps: pace.total_steps,
+            }
+        } else {
+            LrSchedule::Constant(settings.lr)
+        };
         Self {
             task: task.into(),
-            samples_per_step: settings.samples_per_step,
+            samples_per_step: (pace.samples_per_update / settings.steps_per_update.max(1)).max(1),
             publish_every: settings.publish_every,
             checkpoint_every: 0,
             checkpoint_dir: None,
             idle_timeout,
             max_steps: None,
+            lr,
         }
     }
 }
@@ -173,6 +227,8 @@ pub struct DiscService {
     last_published: Option<u64>,
     window: Window,
     warned_no_expert: bool,
+    /// Newest policy version seen in the agent data (drives the learning-rate schedule).
+    policy_version: u64,
 }
 
 impl DiscService {
@@ -193,6 +249,7 @@ impl DiscService {
             last_published: None,
             window: Window::default(),
             warned_no_expert: false,
+            policy_version: 0,
         }
     }
 
@@ -329,6 +386,7 @@ impl DiscService {
             return;
         }
         self.agent_samples_seen += n as u64;
+        self.policy_version = self.policy_version.max(f.policy_version);
         let cap = MAX_BACKLOG_FRAGMENTS * n.max(self.samples_per_step());
         self.credit = (self.credit + n).min(cap);
         if self.disc.expert_len() == 0 && !self.warned_no_expert {
@@ -385,7 +443,7 @@ impl DiscService {
 
     /// One training step, and the publish / report / checkpoint it may be due for.
     fn train(&mut self, io: &mut dyn DiscIo, start: Instant) -> Result<(), DiscError> {
-        let m = self.disc.train_step()?;
+        let m = self.disc.train_step_at(self.lr())?;
         self.credit = self.credit.saturating_sub(self.samples_per_step());
         self.train_steps += 1;
         self.window.add(&m);
@@ -405,6 +463,11 @@ impl DiscService {
             }
         }
         Ok(())
+    }
+
+    /// The learning rate of the next step.
+    fn lr(&self) -> f64 {
+        self.cfg.lr.at(self.policy_version)
     }
 
     fn publish(&mut self, io: &mut dyn DiscIo) -> Result<(), DiscError> {
@@ -433,6 +496,7 @@ impl DiscService {
             rejected: self.rejected.values().sum(),
             wall_s,
             steps_per_s: self.train_steps as f64 / wall_s.max(1e-9),
+            lr: self.lr(),
         }
     }
 
@@ -506,7 +570,12 @@ mod tests {
             samples_per_step: 16,
             publish_every: 2,
             checkpoint_every: 10,
-            ..DiscServiceConfig::new("pusher", &DiscSettings::default(), Duration::from_millis(20))
+            ..DiscServiceConfig::new(
+                "pusher",
+                &DiscSettings::default(),
+                RunPace { samples_per_update: 128, total_steps: 1 << 20 },
+                Duration::from_millis(20),
+            )
         }
     }
 
@@ -716,6 +785,42 @@ mod tests {
         assert_eq!(summary.expert_rows, 40);
         assert_eq!(resumed.discriminator().obs_norm().state(), &norm);
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn steps_per_update_and_the_learning_rate_follow_the_policy() {
+        let pace = RunPace { samples_per_update: 4096, total_steps: 40_960 };
+        let settings = DiscSettings { steps_per_update: 8, ..DiscSettings::default() };
+        let cfg = DiscServiceConfig::new("pusher", &settings, pace, Duration::from_secs(1));
+        assert_eq!(cfg.samples_per_step, 512);
+        assert_eq!(cfg.lr, LrSchedule::Constant(settings.lr));
+        // More steps than samples: one step per sample, never 0.
+        let many = DiscSettings { steps_per_update: 10_000, ..DiscSettings::default() };
+        assert_eq!(DiscServiceConfig::new("pusher", &many, pace, Duration::ZERO).samples_per_step, 1);
+        // Annealed: the learner's rate for the update the data goes into (10 updates in all).
+        let annealed = DiscSettings { anneal_lr: true, lr: 1e-3, ..DiscSettings::default() };
+        let lr = DiscServiceConfig::new("pusher", &annealed, pace, Duration::ZERO).lr;
+        for (version, want) in [(0, 9e-4), (4, 5e-4), (8, 1e-4), (9, 0.0), (50, 0.0)] {
+            assert!((lr.at(version) - want).abs() < 1e-12, "v{version}: {}", lr.at(version));
+        }
+    }
+
+    #[test]
+    fn reports_carry_the_annealed_rate_of_the_newest_policy_version() {
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let mut io = MemIo::default();
+        io.queue.push_back(DiscIncoming::Expert(expert("pusher", "expert", 0, 40, &mut rng)));
+        for version in [0, 5] {
+            let DiscIncoming::Agent(mut f) = fragment(&mut rng) else { unreachable!() };
+            f.policy_version = version;
+            io.queue.push_back(DiscIncoming::Agent(f));
+        }
+        let schedule = LrSchedule::Linear { lr: 1e-3, samples_per_update: 32, total_steps: 320 };
+        let mut s = DiscService::new(disc(), DiscServiceConfig { lr: schedule, publish_every: 1, ..config() });
+        run(&mut s, &mut io);
+        let rates: Vec<f64> = io.reports.iter().map(|m| m.lr).collect();
+        assert!((rates[0] - 9e-4).abs() < 1e-12, "{rates:?}");
+        assert!((rates.last().copied().unwrap() - 4e-4).abs() < 1e-12, "{rates:?}");
     }
 
     #[test]

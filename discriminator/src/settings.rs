@@ -11,8 +11,11 @@ use crate::error::DiscError;
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct DiscSettings {
-    /// Adam learning rate (constant).
+    /// Adam learning rate (at the start of the run when `anneal_lr`).
     pub lr: f64,
+    /// Anneal `lr` linearly to 0 over the run, on the policy's schedule: at policy version
+    /// `v` of `U` updates in all, `lr · (1 − v/U)` (the learner anneals its own the same way).
+    pub anneal_lr: bool,
     /// The global gradient norm is clipped to this before each Adam step (> 0).
     pub max_grad_norm: f64,
     /// Rows per training step: half expert, half agent (≥ 2).
@@ -23,12 +26,17 @@ pub struct DiscSettings {
     pub grad_penalty: f64,
     /// Weight of the Bernoulli entropy of D, subtracted from the loss (0 = off).
     pub entropy_bonus: f64,
+    /// One-sided label smoothing: expert rows get the target `1 − label_smoothing` instead of
+    /// 1, so D gains nothing from pushing expert logits to +∞ (0 = off, < 0.5).
+    pub label_smoothing: f64,
     /// Most recent agent transitions kept for training.
     pub agent_replay: usize,
     /// Observations are clipped to `[-obs_clip, obs_clip]` after normalization.
     pub obs_clip: f32,
-    /// One training step per this many new agent transitions.
-    pub samples_per_step: usize,
+    /// Training steps per PPO update: the service takes one step per
+    /// `samples_per_update / steps_per_update` new agent transitions, where
+    /// `samples_per_update` is the learner's (the run's `steps_per_update`, resolved).
+    pub steps_per_update: usize,
     /// Publish a snapshot (and report metrics) every this many training steps.
     pub publish_every: u64,
 }
@@ -37,14 +45,16 @@ impl Default for DiscSettings {
     fn default() -> Self {
         Self {
             lr: 3e-4,
+            anneal_lr: false,
             max_grad_norm: 10.0,
             batch: 512,
             hidden: vec![64, 64],
             grad_penalty: 0.0,
             entropy_bonus: 0.0,
+            label_smoothing: 0.0,
             agent_replay: 50_000,
             obs_clip: trgail_nets::DEFAULT_OBS_CLIP,
-            samples_per_step: 512,
+            steps_per_update: 8,
             publish_every: 2,
         }
     }
@@ -53,8 +63,8 @@ impl Default for DiscSettings {
 impl DiscSettings {
     /// Checks every field: `batch >= 2`, positive finite `lr`, `max_grad_norm` and
     /// `obs_clip`, non-negative finite regularizer weights, hidden widths within the wire
-    /// protocol's bounds (so every snapshot validates), `samples_per_step` and
-    /// `publish_every` at least 1.
+    /// protocol's bounds (so every snapshot validates), `label_smoothing` in `[0, 0.5)`,
+    /// `steps_per_update` and `publish_every` at least 1.
     pub fn validate(&self) -> Result<(), DiscError> {
         let bad = |what: String| Err(DiscError::Config(what));
         let widths_ok = self.hidden.len() <= MAX_HIDDEN_LAYERS
@@ -88,10 +98,13 @@ impl DiscSettings {
                 self.entropy_bonus
             ));
         }
-        if self.samples_per_step == 0 || self.publish_every == 0 {
+        if !(0.0..0.5).contains(&self.label_smoothing) {
+            return bad(format!("label_smoothing {} (0 <= x < 0.5)", self.label_smoothing));
+        }
+        if self.steps_per_update == 0 || self.publish_every == 0 {
             return bad(format!(
-                "samples_per_step {} and publish_every {} must be at least 1",
-                self.samples_per_step, self.publish_every
+                "steps_per_update {} and publish_every {} must be at least 1",
+                self.steps_per_update, self.publish_every
             ));
         }
         Ok(())
@@ -110,7 +123,9 @@ mod tests {
         assert_eq!(s.batch, DiscSettings::default().batch);
         assert!(serde_json::from_str::<DiscSettings>(r#"{"batchh": 4}"#).is_err());
         for bad in [
-            DiscSettings { samples_per_step: 0, ..DiscSettings::default() },
+            DiscSettings { steps_per_update: 0, ..DiscSettings::default() },
+            DiscSettings { label_smoothing: 0.5, ..DiscSettings::default() },
+            DiscSettings { label_smoothing: f64::NAN, ..DiscSettings::default() },
             DiscSettings { publish_every: 0, ..DiscSettings::default() },
             DiscSettings { batch: 1, ..DiscSettings::default() },
             DiscSettings { hidden: vec![], ..DiscSettings::default() },

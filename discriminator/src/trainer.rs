@@ -208,11 +208,17 @@ impl Discriminator {
         self.add(Set::Agent, obs, act, false)
     }
 
-    /// One Adam step (gradient norm clipped to `max_grad_norm`) on a balanced batch (half
-    /// expert, label 1; half agent, label 0) of BCE on logits, minus the entropy bonus, plus
-    /// the gradient penalty. Bumps [`Self::version`]. A non-finite gradient is refused
-    /// ([`DiscError::Net`]) with the weights and moments unchanged.
+    /// [`Self::train_step_at`] the settings' `lr`.
     pub fn train_step(&mut self) -> Result<Metrics, DiscError> {
+        self.train_step_at(self.cfg.settings.lr)
+    }
+
+    /// One Adam step at learning rate `lr` (gradient norm clipped to `max_grad_norm`) on a
+    /// balanced batch (half expert, label `1 − label_smoothing`; half agent, label 0) of BCE
+    /// on logits, minus the entropy bonus, plus the gradient penalty. Bumps
+    /// [`Self::version`]. A non-finite gradient is refused ([`DiscError::Net`]) with the
+    /// weights and moments unchanged.
+    pub fn train_step_at(&mut self, lr: f64) -> Result<Metrics, DiscError> {
         if self.expert.is_empty() {
             return Err(DiscError::Empty("expert"));
         }
@@ -227,7 +233,8 @@ impl Discriminator {
             .sample_into(half, &mut self.rng, &mut obs, &mut act);
         let n = 2 * half;
         let x = self.net.input(&self.obs_norm.normalized(&obs), &act, n)?;
-        let labels: Vec<f32> = (0..n).map(|i| if i < half { 1.0 } else { 0.0 }).collect();
+        let expert_label = (1.0 - self.cfg.settings.label_smoothing) as f32;
+        let labels: Vec<f32> = (0..n).map(|i| if i < half { expert_label } else { 0.0 }).collect();
         let y = Tensor::from_vec(labels, n, &Device::Cpu)?;
 
         let (logits, input_grad) = if self.cfg.settings.grad_penalty > 0.0 {
@@ -251,7 +258,7 @@ impl Discriminator {
         }
         let grads = loss.backward()?;
         self.adam
-            .step(&grads, self.cfg.settings.lr, self.cfg.settings.max_grad_norm)?;
+            .step(&grads, lr, self.cfg.settings.max_grad_norm)?;
         self.version += 1;
 
         let l: Vec<f32> = logits.to_vec1()?;

@@ -156,3 +156,30 @@ fn options_and_errors() {
     })
     .is_err());
 }
+
+#[test]
+fn label_smoothing_keeps_expert_d_below_its_target() {
+    // Expert and agent rows that are trivially separable: without smoothing D on expert rows
+    // heads for 1; with one-sided smoothing 0.2 it settles near 0.8.
+    let mean_expert_d = |label_smoothing: f64| {
+        let mut d = Discriminator::new(DiscConfig {
+            seed: 4,
+            settings: DiscSettings { lr: 3e-3, batch: 256, label_smoothing, ..DiscSettings::default() },
+            ..DiscConfig::default()
+        })
+        .expect("valid config");
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        let o = obs_rows(&mut rng, 2000);
+        d.add_expert(&o, &vec![0.9; 2000 * ACT]).expect("fits");
+        d.add_agent(&o, &vec![-0.9; 2000 * ACT]).expect("fits");
+        let mut m = None;
+        for _ in 0..400 {
+            m = Some(d.train_step().expect("a step"));
+        }
+        m.expect("steps ran").d_expert
+    };
+    let (plain, smoothed) = (mean_expert_d(0.0), mean_expert_d(0.2));
+    eprintln!("mean D on expert rows: {plain:.4} plain, {smoothed:.4} with smoothing 0.2");
+    assert!(plain > 0.97, "{plain}");
+    assert!((smoothed - 0.8).abs() < 0.05, "{smoothed}");
+}

@@ -129,6 +129,10 @@ pub struct RewardStats {
     pub w_il: f64,
     /// Mean D(s, a) of the batch (NaN without a discriminator).
     pub d_mean: f64,
+    /// Fraction of the batch's transitions whose ψ(D) lies at or beyond the clip (either
+    /// end): their imitation reward is a constant, with no gradient for the policy (NaN
+    /// without a discriminator).
+    pub clip_frac: f64,
     /// Share of the last [`SUCCESS_WINDOW`] finished episodes with a positive score.
     pub success_rate: f64,
     /// Version of the discriminator snapshot used (None: none used).
@@ -226,6 +230,8 @@ impl RewardComposer {
             None
         };
         let (mut task_sum, mut il_sum, mut d_sum, mut n) = (0.0f64, 0.0f64, 0.0f64, 0usize);
+        let mut clipped = 0usize;
+        let (lo, hi) = cfg.clip;
         let mut out = Vec::with_capacity(batch.len());
         for f in batch {
             let r_task = match cfg.base {
@@ -242,6 +248,8 @@ impl RewardComposer {
                 let logit = logits.get(i).copied().map_or(0.0, f64::from);
                 if scorer.is_some() {
                     d_sum += 1.0 / (1.0 + (-logit).exp());
+                    let psi = cfg.psi.of_logit(logit);
+                    clipped += usize::from(psi <= lo || psi >= hi);
                 }
                 let parts = compose(f64::from(r), logit, cfg.w_task, w_il, cfg.psi, cfg.clip);
                 task_sum += parts.task;
@@ -257,9 +265,71 @@ impl RewardComposer {
             il: mean(il_sum),
             w_il,
             d_mean: if scorer.is_some() { mean(d_sum) } else { f64::NAN },
+            clip_frac: if scorer.is_some() { mean(clipped as f64) } else { f64::NAN },
             success_rate,
             disc_version: scorer.map(DiscScorer::version),
         };
         Ok((out, stats))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use candle_core::{Device, Tensor};
+    use rand::SeedableRng;
+    use trgail_proto::{FragmentDims, Header, ObsNormState};
+
+    /// A discriminator whose logit is `bias` for every input (zero weights).
+    fn constant_disc(bias: f32, obs_dim: u32, act_dim: u32) -> DiscriminatorSnapshot {
+        let inputs = (obs_dim + act_dim) as usize;
+        let t = |data: Vec<f32>, shape: &[usize]| Tensor::from_vec(data, shape, &Device::Cpu).unwrap();
+        let tensors = vec![
+            ("disc.l0.weight".to_string(), t(vec![0.0; inputs], &[1, inputs])),
+            ("disc.l0.bias".to_string(), t(vec![0.0], &[1])),
+            ("disc.logit.weight".to_string(), t(vec![0.0], &[1, 1])),
+            ("disc.logit.bias".to_string(), t(vec![bias], &[1])),
+        ];
+        DiscriminatorSnapshot {
+            header: Header::new("r", "disc", 0),
+            version: 1,
+            obs_dim,
+            act_dim,
+            hidden: vec![1],
+            weights: trgail_nets::tensors_to_bytes(&tensors).unwrap(),
+            obs_norm: ObsNormState {
+                count: 1.0,
+                mean: vec![0.0; obs_dim as usize],
+                var: vec![1.0; obs_dim as usize],
+                clip: 10.0,
+            },
+            act_low: vec![-1.0; act_dim as usize],
+            act_high: vec![1.0; act_dim as usize],
+        }
+    }
+
+    #[test]
+    fn statistics_count_the_transitions_at_psi_clip() {
+        let (obs_dim, act_dim) = (3, 2);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let dims = FragmentDims { n_envs: 2, steps: 5, obs_dim, act_dim };
+        let batch = [RolloutFragment::random(&mut rng, dims)];
+        let settings = RewardSettings { w_il: 0.5, ..RewardSettings::default() };
+        // logit −20: log D ≈ −20, below the −10 clip for every transition; logit 0: log D =
+        // −ln 2, inside it. D's mean is σ(logit) either way.
+        for (bias, clip_frac, il) in [(-20.0f32, 1.0, -5.0), (0.0, 0.0, -0.5 * std::f64::consts::LN_2)] {
+            let mut c = RewardComposer::new(RewardConfig::new(RewardKind::Task, &settings, 1.0, 0.5));
+            c.offer(&constant_disc(bias, obs_dim, act_dim), obs_dim, act_dim).unwrap();
+            let (rewards, stats) = c.rewards(&batch, 0.0).unwrap();
+            assert_eq!(rewards[0].len(), 10);
+            assert_eq!(stats.clip_frac, clip_frac, "{stats:?}");
+            assert!((stats.il - il).abs() < 1e-6, "{stats:?}");
+            let d = 1.0 / (1.0 + (-f64::from(bias)).exp());
+            assert!((stats.d_mean - d).abs() < 1e-6, "{stats:?}");
+        }
+        // Without a discriminator the D statistics are NaN.
+        let mut ppo = RewardComposer::new(RewardConfig::env_only(RewardKind::Task));
+        let (_, stats) = ppo.rewards(&batch, 0.0).unwrap();
+        assert!(stats.clip_frac.is_nan() && stats.d_mean.is_nan(), "{stats:?}");
     }
 }

@@ -35,6 +35,10 @@ pub struct DiscMetrics {
     pub wall_s: f64,
     /// Training steps per second since the service started.
     pub steps_per_s: f64,
+    /// The learning rate of the latest training step (annealed runs lower it over the run;
+    /// 0 in reports written before it was recorded).
+    #[serde(default)]
+    pub lr: f64,
 }
 
 /// The role name under which the discriminator reports (`metrics/<role>`).
@@ -60,6 +64,7 @@ mod tests {
             rejected: 2,
             wall_s: 1.5,
             steps_per_s: 5.3,
+            lr: 3e-4,
         };
         let json = serde_json::to_string(&m).unwrap();
         assert!(json.contains("\"acc_agent\":0.25"), "{json}");

@@ -229,7 +229,11 @@ pub struct ExpertRecordArgs {
     /// Trajectories to record (100 steps each).
     #[arg(long, default_value_t = 15)]
     pub episodes: usize,
-    /// Seed of the resets.
+    /// Sample the expert's actions from its Gaussian policy (the paper's τ_E ∼ π_E) instead
+    /// of taking its mean action: demonstrations whose action noise matches a sampling agent's.
+    #[arg(long)]
+    pub stochastic: bool,
+    /// Seed of the resets (and of the action noise with --stochastic).
     #[arg(long, default_value_t = 2_000_000)]
     pub seed: u64,
     /// Output MCAP file.

@@ -188,8 +188,12 @@ pub struct DiscArgs {
     pub disc_lr: Option<f64>,
     #[arg(long, help = h("Discriminator rows per training step (half expert, half agent).", "disc.batch"))]
     pub disc_batch: Option<usize>,
-    #[arg(long, help = h("One discriminator training step per this many new agent transitions.", "disc.samples_per_step"))]
-    pub disc_samples_per_step: Option<usize>,
+    #[arg(long, help = h("Discriminator training steps per PPO update.", "disc.steps_per_update"))]
+    pub disc_steps_per_update: Option<usize>,
+    #[arg(long, value_name = "BOOL", help = h("Anneal the discriminator's learning rate to 0 with the policy's (true/false).", "disc.anneal_lr"))]
+    pub disc_anneal_lr: Option<bool>,
+    #[arg(long, help = h("One-sided label smoothing: expert rows' target is 1 minus this (0 = off).", "disc.label_smoothing"))]
+    pub disc_label_smoothing: Option<f64>,
     #[arg(long, help = h("Most recent agent transitions the discriminator trains on.", "disc.agent_replay"))]
     pub disc_agent_replay: Option<usize>,
     #[arg(long, help = h("Discriminator gradient-penalty weight (0 = off).", "disc.grad_penalty"))]
@@ -206,7 +210,9 @@ impl DiscArgs {
         let d = &mut c.disc;
         set(&mut d.lr, &self.disc_lr);
         set(&mut d.batch, &self.disc_batch);
-        set(&mut d.samples_per_step, &self.disc_samples_per_step);
+        set(&mut d.steps_per_update, &self.disc_steps_per_update);
+        set(&mut d.anneal_lr, &self.disc_anneal_lr);
+        set(&mut d.label_smoothing, &self.disc_label_smoothing);
         set(&mut d.agent_replay, &self.disc_agent_replay);
         set(&mut d.grad_penalty, &self.grad_penalty);
         set(&mut d.entropy_bonus, &self.disc_entropy);

@@ -18,7 +18,8 @@ struct Track {
     dense_reward: Vec<f32>,
 }
 
-/// Records `--episodes` deterministic trajectories and writes them to `--out`.
+/// Records `--episodes` trajectories (the expert's mean action, or sampled actions with
+/// `--stochastic`) and writes them to `--out`.
 pub fn record(args: &ExpertRecordArgs) -> anyhow::Result<()> {
     let tm = load_task(&args.task)?;
     let (snap, extra) = load_policy_with_meta(&args.policy)?;
@@ -27,7 +28,7 @@ pub fn record(args: &ExpertRecordArgs) -> anyhow::Result<()> {
         .get("eval")
         .and_then(|e| serde_json::from_str::<serde_json::Value>(e).ok())
         .and_then(|e| e["mean_score"].as_f64());
-    let mut policy = SnapshotPolicy::new(InferencePolicy::from_snapshot(&snap)?, true, args.seed);
+    let mut policy = SnapshotPolicy::new(InferencePolicy::from_snapshot(&snap)?, !args.stochastic, args.seed);
     let n = args.episodes.clamp(1, 16);
     let mut venv = VecEnv::new(tm.clone(), n, 2.min(n), args.seed)?;
     let mut obs = venv.reset()?.to_vec();
@@ -81,6 +82,7 @@ pub fn record(args: &ExpertRecordArgs) -> anyhow::Result<()> {
             "trajectories": batches.len(),
             "mean_score": mean,
             "expert_score": expert_score,
+            "stochastic": args.stochastic,
             "scores": batches.iter().map(|b| b.episode_scores[0]).collect::<Vec<_>>(),
         })
     );

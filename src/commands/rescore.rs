@@ -78,7 +78,14 @@ pub fn run(args: &RescoreArgs) -> anyhow::Result<()> {
     if let Some(path) = &args.plot {
         let points: Vec<CurvePoint> = results
             .values()
-            .map(|(steps, r)| CurvePoint { env_steps: *steps, score: r.mean_score, ret: r.mean_return })
+            .map(|(steps, r)| CurvePoint {
+                env_steps: *steps,
+                score: r.mean_score,
+                ret: r.mean_return,
+                d_agent: f64::NAN,
+                d_expert: f64::NAN,
+                d_batch: f64::NAN,
+            })
             .collect();
         write_curve(path, &format!("{task}: re-scored snapshots ({} episodes each)", args.episodes), &points)?;
     }

@@ -11,7 +11,7 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Duration;
 use trgail_actor::{TaskModel, OBS_DIM};
-use trgail_discriminator::{DiscConfig, DiscService, DiscServiceConfig, DiscSummary, Discriminator};
+use trgail_discriminator::{DiscConfig, DiscService, DiscServiceConfig, DiscSummary, Discriminator, RunPace};
 
 /// The discriminator's settings from a training config.
 pub fn disc_config(cfg: &TrainConfig, tm: &TaskModel) -> DiscConfig {
@@ -46,6 +46,7 @@ impl DiscRole {
             }
             None => Discriminator::new(disc_config(cfg, tm))?,
         };
+        let pace = RunPace { samples_per_update: cfg.samples_per_update(), total_steps: cfg.steps };
         let dir = ctx.run_dir.join("disc");
         std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
         let service = DiscService::new(
@@ -53,7 +54,7 @@ impl DiscRole {
             DiscServiceConfig {
                 checkpoint_every: cfg.checkpoint_every,
                 checkpoint_dir: Some(dir),
-                ..DiscServiceConfig::new(tm.task.name(), &cfg.disc, ctx.timeouts.idle)
+                ..DiscServiceConfig::new(tm.task.name(), &cfg.disc, pace, ctx.timeouts.idle)
             },
         );
         let bus = Arc::new(Bus::open(zenoh, "discriminator")?);

@@ -1,6 +1,6 @@
-//! The run monitor: episode summaries in, one `metrics.csv` row and one
-//! learning-curve point per update out, a progress bar, and the best
-//! snapshot seen (by the mean score of the episodes since the last update).
+//! The run monitor: episode summaries and the discriminator's reports in, one
+//! `metrics.csv` row and one learning-curve point per update out, a progress bar, and the
+//! best snapshot seen (by the mean score of the episodes since the last update).
 
 use super::plot::CurvePoint;
 use crate::transport::{Bus, Incoming};
@@ -10,14 +10,18 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
 use std::sync::mpsc::Receiver;
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use trgail_learner::UpdateReport;
-use trgail_proto::EpisodeSummary;
+use trgail_proto::{DiscMetrics, EpisodeSummary, DISC_METRICS_ROLE};
 use zenoh::pubsub::Subscriber;
 
 const CSV_HEADER: &str = "version,env_steps,wall_s,env_steps_per_s,episodes,mean_score,mean_return,\
 policy_loss,value_loss,entropy,approx_kl,clipfrac,explained_variance,learning_rate,update_s,\
-lag_min,lag_mean,lag_max,stale_dropped,rejected,r_task,r_il,w_il,d_mean,success_rate,disc_version,bc_nll,bc_mse";
+lag_min,lag_mean,lag_max,stale_dropped,rejected,r_task,r_il,w_il,d_mean,success_rate,disc_version,bc_nll,bc_mse,\
+psi_clip_frac,d_loss,d_acc_agent,d_acc_expert,d_agent,d_expert,d_lr";
+
+/// The discriminator's latest report, as its subscriber callback leaves it.
+type LatestDisc = Arc<Mutex<Option<DiscMetrics>>>;
 
 /// The best snapshot of a run.
 #[derive(Debug, Clone)]
@@ -36,6 +40,8 @@ pub struct Best {
 pub struct Monitor {
     episodes_rx: Receiver<Incoming<EpisodeSummary>>,
     _sub: Subscriber<()>,
+    disc: LatestDisc,
+    _disc_sub: Subscriber<()>,
     csv: BufWriter<File>,
     bar: Option<ProgressBar>,
     /// One point per update that had finished episodes.
@@ -47,9 +53,18 @@ pub struct Monitor {
 }
 
 impl Monitor {
-    /// Subscribes to the run's episode summaries and creates `run_dir/metrics.csv`.
+    /// Subscribes to the run's episode summaries and discriminator reports and creates
+    /// `run_dir/metrics.csv`.
     pub fn new(bus: &Bus, run_dir: &Path, total_steps: u64, progress: bool) -> anyhow::Result<Monitor> {
         let (sub, episodes_rx) = bus.subscribe::<EpisodeSummary>(&bus.keys().episodes_all())?;
+        let disc = LatestDisc::default();
+        let latest = disc.clone();
+        let disc_sub = bus.subscribe_raw(&bus.keys().metrics(DISC_METRICS_ROLE)?, move |key, bytes, _| {
+            match serde_json::from_slice::<DiscMetrics>(&bytes) {
+                Ok(m) => *latest.lock().unwrap_or_else(|e| e.into_inner()) = Some(m),
+                Err(e) => tracing::debug!("discriminator report on {key} not understood: {e}"),
+            }
+        })?;
         let path = run_dir.join("metrics.csv");
         let mut csv = BufWriter::new(File::create(&path).with_context(|| format!("create {}", path.display()))?);
         writeln!(csv, "{CSV_HEADER}")?;
@@ -64,6 +79,8 @@ impl Monitor {
         Ok(Monitor {
             episodes_rx,
             _sub: sub,
+            disc,
+            _disc_sub: disc_sub,
             csv,
             bar,
             points: Vec::new(),
@@ -84,11 +101,17 @@ impl Monitor {
         }
         self.episodes += n;
         let (mean_score, mean_ret) = if n > 0 { (score / n as f64, ret / n as f64) } else { (f64::NAN, f64::NAN) };
+        let disc = self.disc.lock().unwrap_or_else(|e| e.into_inner()).clone();
+        let d = |f: fn(&DiscMetrics) -> f64| disc.as_ref().map_or(f64::NAN, f);
+        let rw = &r.reward;
         if n > 0 {
             self.points.push(CurvePoint {
                 env_steps: r.env_steps,
                 score: mean_score,
                 ret: mean_ret,
+                d_agent: d(|m| m.d_agent),
+                d_expert: d(|m| m.d_expert),
+                d_batch: rw.d_mean,
             });
             let better = self
                 .best
@@ -106,12 +129,11 @@ impl Monitor {
         let m = serde_json::to_value(&r.ppo).unwrap_or_default();
         let f = |k: &str| m.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN);
         let rejected: u64 = r.rejected.values().sum();
-        let rw = &r.reward;
         let (bc_nll, bc_mse) = r.bc.as_ref().map_or((f64::NAN, f64::NAN), |b| (b.nll, b.mse));
         let disc_version = rw.disc_version.map(|v| v.to_string()).unwrap_or_default();
         let _ = writeln!(
             self.csv,
-            "{},{},{:.3},{:.1},{},{:.3},{:.4},{:.6},{:.6},{:.5},{:.6},{:.5},{:.4},{:.3e},{:.4},{},{:.3},{},{},{},{:.5},{:.5},{:.4},{:.4},{:.3},{},{:.5},{:.5}",
+            "{},{},{:.3},{:.1},{},{:.3},{:.4},{:.6},{:.6},{:.5},{:.6},{:.5},{:.4},{:.3e},{:.4},{},{:.3},{},{},{},{:.5},{:.5},{:.4},{:.4},{:.3},{},{:.5},{:.5},{:.4},{:.5},{:.4},{:.4},{:.4},{:.4},{:.3e}",
             r.version,
             r.env_steps,
             r.wall_s,
@@ -139,7 +161,14 @@ impl Monitor {
             rw.success_rate,
             disc_version,
             bc_nll,
-            bc_mse
+            bc_mse,
+            rw.clip_frac,
+            d(|m| m.loss),
+            d(|m| m.acc_agent),
+            d(|m| m.acc_expert),
+            d(|m| m.d_agent),
+            d(|m| m.d_expert),
+            d(|m| m.lr)
         );
         let _ = self.csv.flush();
         let recent = self.points.last().map(|p| p.score).unwrap_or(f64::NAN);

@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# The discriminator-calibration ablation (issue 12): short runs of two cases, Thrower GAIL
+# with 15 trajectories and Striker TRGAIL with 10, under each variant of the discriminator's
+# settings. Resumable: a run whose summary.json exists is skipped, a partial one is redone.
+#
+#   results/ablation/run.sh [VARIANT ...]     (default: every variant, in the order below)
+#   STEPS=1000000 SEEDS="0 1" TRGAIL=target/release/trgail results/ablation/run.sh
+#
+# Then `python3 results/ablation/table.py` prints the table (README, "Calibrating D").
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+bin=${TRGAIL:-target/release/trgail}
+steps=${STEPS:-1000000}
+seeds=${SEEDS:-"0 1"}
+out=results/ablation/runs
+
+# name|flags ({task} is replaced by the case's task)
+variants=(
+  "base|"
+  "gp10|--grad-penalty 10"
+  "sampled|--demos data/demos/{task}-sampled.mcap"
+  "sampled-gp10|--demos data/demos/{task}-sampled.mcap --grad-penalty 10"
+  "sampled-gp10-ent|--demos data/demos/{task}-sampled.mcap --grad-penalty 10 --disc-entropy 0.001"
+  "sampled-gp10-2steps|--demos data/demos/{task}-sampled.mcap --grad-penalty 10 --disc-steps-per-update 2"
+  "sampled-gp10-anneal|--demos data/demos/{task}-sampled.mcap --grad-penalty 10 --disc-anneal-lr true"
+  "sampled-gp10-ls|--demos data/demos/{task}-sampled.mcap --grad-penalty 10 --disc-label-smoothing 0.1"
+)
+# task algo trajectories
+cases=("thrower gail 15" "striker trgail 10")
+
+wanted=("$@")
+for seed in $seeds; do
+  for v in "${variants[@]}"; do
+    name=${v%%|*}
+    flags=${v#*|}
+    if ((${#wanted[@]})) && [[ ! " ${wanted[*]} " =~ " $name " ]]; then continue; fi
+    for c in "${cases[@]}"; do
+      read -r task algo k <<<"$c"
+      dir=$out/$name/$task-$algo-${k}traj-seed$seed
+      [[ -f $dir/summary.json ]] && continue
+      rm -rf "$dir"
+      mkdir -p "$(dirname "$dir")"
+      echo "$(date -u +%H:%M:%S) $name $task $algo $k traj seed $seed"
+      # shellcheck disable=SC2086
+      "$bin" train --task "$task" --algo "$algo" --trajectories "$k" --seed "$seed" \
+        --steps "$steps" --no-progress --no-record --run-dir "$dir" ${flags//\{task\}/$task} \
+        >"$dir.log" 2>&1 || { echo "failed: see $dir.log"; continue; }
+      mv "$dir.log" "$dir/train.log"
+    done
+  done
+done
