@@ -1,7 +1,7 @@
 //! Arguments of `trgail experiment ...`: the paper's experiment grid.
 
 use super::parse_task;
-use crate::config::Algo;
+use crate::commands::experiment::Row;
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
 use trgail_actor::Task;
@@ -54,16 +54,18 @@ pub struct PaperArgs {
         default_value = "1,5,10,15"
     )]
     pub trajectories: Vec<usize>,
-    /// Algorithms, comma-separated: trgail, gail, ppo, bc, bc+ppo. ppo uses no
-    /// demonstrations, so it runs once per task and seed and fills every column.
+    /// Rows, comma-separated: the algorithms trgail, gail, ppo, bc, bc+ppo, and the variants
+    /// trgail:paper-weighting (w_il 1, ψ log D, the paper's weighting) and trgail:adaptive
+    /// (the adaptive imitation schedule). ppo uses no demonstrations, so it runs once per task
+    /// and seed and fills every column.
     #[arg(
         long,
-        value_name = "ALGO,...",
+        value_name = "ROW,...",
         value_delimiter = ',',
-        value_parser = parse_algo,
+        value_parser = parse_row,
         default_value = "trgail,gail,ppo,bc,bc+ppo"
     )]
-    pub algos: Vec<Algo>,
+    pub algos: Vec<Row>,
     /// Number of seeds: runs seeds 0, 1, …, S−1.
     #[arg(long, value_name = "S", value_parser = parse_seed_count, default_value_t = 2)]
     pub seeds: u64,
@@ -123,7 +125,7 @@ impl PaperArgs {
     }
 }
 
-fn parse_algo(s: &str) -> Result<Algo, String> {
+fn parse_row(s: &str) -> Result<Row, String> {
     s.parse()
 }
 
@@ -163,6 +165,7 @@ fn parse_eval_episodes(s: &str) -> Result<usize, String> {
 mod tests {
     use super::super::{Cli, Command};
     use super::*;
+    use crate::config::Algo;
     use clap::Parser;
 
     fn parse(args: &[&str]) -> Result<PaperArgs, String> {
@@ -178,7 +181,7 @@ mod tests {
         let a = parse(&[]).unwrap();
         assert_eq!(a.tasks, Task::ALL.to_vec());
         assert_eq!(a.trajectories, vec![1, 5, 10, 15]);
-        assert_eq!(a.algos, vec![Algo::Trgail, Algo::Gail, Algo::Ppo, Algo::Bc, Algo::BcPpo]);
+        assert_eq!(a.algos, [Algo::Trgail, Algo::Gail, Algo::Ppo, Algo::Bc, Algo::BcPpo].map(Row::plain));
         assert_eq!(a.seeds, 2);
         assert_eq!(a.seed_list, None);
         assert_eq!((a.steps.is_empty(), a.eval_episodes, a.record, a.dry_run), (true, None, false, false));
@@ -194,7 +197,7 @@ mod tests {
             "--trajectories",
             "5,1",
             "--algos",
-            "bc+ppo,ppo",
+            "bc+ppo,ppo,trgail:adaptive",
             "--seed-list",
             "3,7",
             "--steps",
@@ -209,7 +212,7 @@ mod tests {
         .unwrap();
         assert_eq!(a.tasks, vec![Task::Striker, Task::Pusher]);
         assert_eq!(a.trajectories, vec![5, 1]);
-        assert_eq!(a.algos, vec![Algo::BcPpo, Algo::Ppo]);
+        assert_eq!(a.algos, [Algo::BcPpo, Algo::Ppo].map(Row::plain).into_iter().chain(["trgail:adaptive".parse().unwrap()]).collect::<Vec<_>>());
         assert_eq!(a.seed_list, Some(vec![3, 7]));
         assert_eq!((a.steps_for(Task::Thrower), a.eval_episodes, a.record, a.dry_run), (Some(2000), Some(5), true, true));
     }

@@ -4,7 +4,7 @@ mod bench_env;
 mod bench_record;
 mod bench_train;
 mod env;
-mod experiment;
+pub mod experiment;
 pub mod eval;
 mod expert;
 mod log_info;

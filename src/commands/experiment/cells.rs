@@ -1,7 +1,7 @@
 //! One run of the grid ([`RunSpec`]), its result ([`CellRecord`]), when a cell file may be
 //! reused ([`cell_status`]), and where a run's training curve reached 90 % of its score.
 
-use super::paper::ALGO_ORDER;
+use super::rows::{Row, Variant};
 use crate::config::{Algo, TrainConfig};
 use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
@@ -17,6 +17,8 @@ pub struct RunSpec {
     pub task: Task,
     /// Algorithm.
     pub algo: Algo,
+    /// The row's change of the algorithm's settings, if any.
+    pub variant: Option<Variant>,
     /// Demonstration trajectories (0 for an algorithm that uses none).
     pub trajectories: usize,
     /// Seed.
@@ -24,10 +26,15 @@ pub struct RunSpec {
 }
 
 impl RunSpec {
-    /// The run's file name stem: `<task>-<algo>-<K>traj-seed<S>`, or `<task>-<algo>-seed<S>`
-    /// without demonstrations; `+` becomes `-`.
+    /// The table row this run belongs to.
+    pub fn row(&self) -> Row {
+        Row { algo: self.algo, variant: self.variant }
+    }
+
+    /// The run's file name stem: `<task>-<row>-<K>traj-seed<S>`, or `<task>-<row>-seed<S>`
+    /// without demonstrations, with the row as [`Row::file_stem`] writes it.
     pub fn name(&self) -> String {
-        let algo = self.algo.name().replace('+', "-");
+        let algo = self.row().file_stem();
         if self.algo.uses_demos() {
             format!("{}-{algo}-{}traj-seed{}", self.task.name(), self.trajectories, self.seed)
         } else {
@@ -38,44 +45,46 @@ impl RunSpec {
     /// Human-readable form for progress lines.
     pub fn label(&self) -> String {
         if self.algo.uses_demos() {
-            format!("{} {} {} traj seed {}", self.task.name(), self.algo, self.trajectories, self.seed)
+            format!("{} {} {} traj seed {}", self.task.name(), self.row(), self.trajectories, self.seed)
         } else {
-            format!("{} {} (no demos) seed {}", self.task.name(), self.algo, self.seed)
+            format!("{} {} (no demos) seed {}", self.task.name(), self.row(), self.seed)
         }
     }
 
-    /// `base` with this run's task, algorithm, trajectories and seed.
+    /// `base` with this run's task, algorithm (and its row's change), trajectories and seed.
     pub fn config(&self, base: &TrainConfig) -> TrainConfig {
-        TrainConfig {
+        let mut cfg = TrainConfig {
             task: self.task.name().to_string(),
-            algo: self.algo,
             trajectories: self.trajectories,
             seed: self.seed,
             ..base.clone()
-        }
+        };
+        self.row().apply(&mut cfg);
+        cfg
     }
 
     /// Whether `record` holds this run's result.
     fn matches(&self, record: &CellRecord) -> bool {
         record.task == self.task.name()
             && record.algo == self.algo
+            && record.variant == self.variant
             && record.trajectories == self.trajectories
             && record.seed == self.seed
     }
 }
 
 /// Every run of the grid, in order: seeds outermost (so that a partial grid already
-/// fills the whole table with one seed), then tasks, trajectories, algorithms.
+/// fills the whole table with one seed), then tasks, trajectories, rows.
 /// Duplicates are dropped, and an algorithm without demonstrations (ppo) appears once
 /// per task and seed, with `trajectories` 0.
-pub fn grid(tasks: &[Task], trajectories: &[usize], algos: &[Algo], seeds: &[u64]) -> Vec<RunSpec> {
+pub fn grid(tasks: &[Task], trajectories: &[usize], rows: &[Row], seeds: &[u64]) -> Vec<RunSpec> {
     let mut out = Vec::new();
     for &seed in seeds {
         for &task in tasks {
             for &k in trajectories {
-                for &algo in algos {
+                for &Row { algo, variant } in rows {
                     let trajectories = if algo.uses_demos() { k } else { 0 };
-                    let spec = RunSpec { task, algo, trajectories, seed };
+                    let spec = RunSpec { task, algo, variant, trajectories, seed };
                     if !out.contains(&spec) {
                         out.push(spec);
                     }
@@ -93,6 +102,9 @@ pub struct CellRecord {
     pub task: String,
     /// Algorithm.
     pub algo: Algo,
+    /// The row's change of the algorithm's settings (absent: the algorithm as configured).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub variant: Option<Variant>,
     /// Demonstration trajectories (0: the algorithm uses none).
     pub trajectories: usize,
     /// Seed.
@@ -135,6 +147,7 @@ impl CellRecord {
         Ok(CellRecord {
             task: spec.task.name().to_string(),
             algo: spec.algo,
+            variant: spec.variant,
             trajectories: spec.trajectories,
             seed: spec.seed,
             score,
@@ -151,15 +164,16 @@ impl CellRecord {
         })
     }
 
-    /// Sort key: table order of task and algorithm, then trajectories and seed.
-    pub(super) fn sort_key(&self) -> (usize, String, usize, usize, u64) {
-        let task = Task::ALL.iter().position(|t| t.name() == self.task).unwrap_or(usize::MAX);
-        (task, self.task.clone(), algo_rank(self.algo), self.trajectories, self.seed)
+    /// The table row of this run.
+    pub fn row(&self) -> Row {
+        Row { algo: self.algo, variant: self.variant }
     }
-}
 
-pub(super) fn algo_rank(algo: Algo) -> usize {
-    ALGO_ORDER.iter().position(|&a| a == algo).unwrap_or(usize::MAX)
+    /// Sort key: table order of task and row, then trajectories and seed.
+    pub(super) fn sort_key(&self) -> (usize, String, (usize, usize), usize, u64) {
+        let task = Task::ALL.iter().position(|t| t.name() == self.task).unwrap_or(usize::MAX);
+        (task, self.task.clone(), self.row().rank(), self.trajectories, self.seed)
+    }
 }
 
 /// A finite number at `path` in summary.json's content.
@@ -254,7 +268,10 @@ pub fn cell_status(text: Option<&str>, spec: &RunSpec, cfg: &TrainConfig) -> Cel
     if !spec.matches(&record) {
         return CellStatus::Corrupt(format!(
             "holds {} {} {} traj seed {} instead",
-            record.task, record.algo, record.trajectories, record.seed
+            record.task,
+            record.row(),
+            record.trajectories,
+            record.seed
         ));
     }
     if !record.score.is_finite() || !record.final_score.is_finite() {

@@ -18,7 +18,7 @@
 use crate::run::embedded::train_embedded;
 use crate::run::{RunContext, Timeouts};
 use crate::cli::PaperArgs;
-use crate::config::{Algo, TrainConfig};
+use crate::config::TrainConfig;
 use anyhow::{bail, Context};
 use std::collections::BTreeMap;
 use std::io::{IsTerminal, Write as _};
@@ -31,7 +31,10 @@ use trgail_actor::Task;
 mod cells;
 mod host;
 mod paper;
+mod rows;
 mod table;
+
+pub use rows::Row;
 
 use cells::{cell_status, grid, CellRecord, CellStatus, RunSpec};
 use table::{mean_sd, render_markdown, Layout, TableHeader};
@@ -68,7 +71,7 @@ fn write_atomic(path: &Path, text: &str) -> anyhow::Result<()> {
 /// The grid and everything the table needs besides the records.
 struct Plan {
     tasks: Vec<Task>,
-    algos: Vec<Algo>,
+    rows: Vec<Row>,
     trajectories: Vec<usize>,
     header: TableHeader,
     demo_scores: BTreeMap<(String, usize), f64>,
@@ -80,7 +83,7 @@ impl Plan {
     /// Rebuilds paper-table.json and paper-table.md from `out/cells`; returns the markdown.
     fn write_table(&self, out: &Path) -> anyhow::Result<(String, usize)> {
         let records = load_records(&out.join("cells"))?;
-        let layout = Layout::new(&self.tasks, &self.algos, &self.trajectories, &records);
+        let layout = Layout::new(&self.tasks, &self.rows, &self.trajectories, &records);
         // Cells of earlier grids may cover tasks and trajectory counts this one does not.
         let mut demo_scores = self.demo_scores.clone();
         let cfg = TrainConfig { demos: self.demos.clone(), ..TrainConfig::default() };
@@ -226,19 +229,19 @@ fn base_config(args: &PaperArgs) -> anyhow::Result<TrainConfig> {
 /// the demonstrations every (task, K) needs are there, before anything trains).
 fn plan_grid(args: &PaperArgs, base: &TrainConfig) -> anyhow::Result<(Plan, Vec<(RunSpec, TrainConfig)>)> {
     let tasks = unique(&args.tasks);
-    let algos = unique(&args.algos);
+    let rows = unique(&args.algos);
     let trajectories = unique(&args.trajectories);
     let seeds = match &args.seed_list {
         Some(list) => unique(list),
         None => (0..args.seeds).collect(),
     };
-    if tasks.is_empty() || algos.is_empty() || trajectories.is_empty() || seeds.is_empty() {
+    if tasks.is_empty() || rows.is_empty() || trajectories.is_empty() || seeds.is_empty() {
         bail!("--tasks, --algos, --trajectories and the seeds must each name at least one value");
     }
     if let Some(&k) = trajectories.iter().find(|&&k| k == 0) {
         bail!("trajectories must be at least 1 (got {k})");
     }
-    let specs = grid(&tasks, &trajectories, &algos, &seeds);
+    let specs = grid(&tasks, &trajectories, &rows, &seeds);
     let steps: BTreeMap<String, u64> =
         tasks.iter().map(|&t| (t.name().to_string(), args.steps_for(t).unwrap_or(base.steps))).collect();
     let runs: Vec<(RunSpec, TrainConfig)> = specs
@@ -249,7 +252,7 @@ fn plan_grid(args: &PaperArgs, base: &TrainConfig) -> anyhow::Result<(Plan, Vec<
         cfg.validate().with_context(|| format!("invalid settings for {}", spec.label()))?;
     }
     let mut demo_scores = BTreeMap::new();
-    let needs_demos = algos.iter().any(|a| a.uses_demos());
+    let needs_demos = rows.iter().any(|r| r.algo.uses_demos());
     for &task in &tasks {
         for &k in &trajectories {
             match demo_score(base, task, k) {
@@ -271,7 +274,7 @@ fn plan_grid(args: &PaperArgs, base: &TrainConfig) -> anyhow::Result<(Plan, Vec<
         generated: host::utc_now(),
         machine: host::machine(),
     };
-    let plan = Plan { tasks, algos, trajectories, header, demo_scores, demos: base.demos.clone() };
+    let plan = Plan { tasks, rows, trajectories, header, demo_scores, demos: base.demos.clone() };
     Ok((plan, runs))
 }
 
@@ -343,14 +346,16 @@ mod tests {
     use super::paper::*;
     use super::table::*;
     use super::*;
+    use crate::config::Algo;
     use serde_json::Value;
     use std::path::PathBuf;
 
     fn record(task: &str, algo: Algo, k: usize, seed: u64, score: f64, to90: Option<(u64, f64)>) -> CellRecord {
-        let spec = RunSpec { task: task.parse().unwrap(), algo, trajectories: k, seed };
+        let spec = RunSpec { task: task.parse().unwrap(), algo, variant: None, trajectories: k, seed };
         CellRecord {
             task: task.into(),
             algo,
+            variant: None,
             trajectories: k,
             seed,
             score,
@@ -377,7 +382,7 @@ mod tests {
 
     #[test]
     fn experiment_grid_runs_ppo_once_per_task_and_seed() {
-        let g = grid(&[Task::Pusher], &[1, 5], &[Algo::Trgail, Algo::Ppo, Algo::BcPpo], &[0, 1]);
+        let g = grid(&[Task::Pusher], &[1, 5], &[Algo::Trgail, Algo::Ppo, Algo::BcPpo].map(Row::plain), &[0, 1]);
         let names: Vec<String> = g.iter().map(RunSpec::name).collect();
         assert_eq!(
             names,
@@ -403,6 +408,14 @@ mod tests {
             ("pusher", Algo::Trgail, 5, 0, 77)
         );
         assert_eq!(unique(&[3, 1, 3, 2, 1]), vec![3, 1, 2]);
+        // A variant row runs under its own name with its change applied.
+        let paper: Row = "trgail:paper-weighting".parse().unwrap();
+        let g = grid(&[Task::Thrower], &[5], &[Row::plain(Algo::Trgail), paper], &[2]);
+        assert_eq!(g[1].name(), "thrower-trgail-paper-weighting-5traj-seed2");
+        assert_eq!(g[1].label(), "thrower trgail:paper-weighting 5 traj seed 2");
+        let (plain, weighted) = (g[0].config(&TrainConfig::default()), g[1].config(&TrainConfig::default()));
+        assert_eq!((plain.imitation.w_il, weighted.imitation.w_il), (TrainConfig::default().imitation.w_il, 1.0));
+        assert_eq!(weighted.algo, Algo::Trgail);
     }
 
     #[test]
@@ -444,7 +457,7 @@ mod tests {
 
     #[test]
     fn experiment_cell_record_from_summary() {
-        let spec = RunSpec { task: Task::Striker, algo: Algo::Gail, trajectories: 5, seed: 1 };
+        let spec = RunSpec { task: Task::Striker, algo: Algo::Gail, variant: None, trajectories: 5, seed: 1 };
         let cfg = spec.config(&TrainConfig::default());
         let summary = serde_json::json!({
             "best_eval": {"mean_score": 40.0}, "final_eval": {"mean_score": 35.5},
@@ -463,7 +476,7 @@ mod tests {
 
     #[test]
     fn experiment_cached_cells_are_skipped_only_when_valid_and_current() {
-        let spec = RunSpec { task: Task::Pusher, algo: Algo::Trgail, trajectories: 1, seed: 0 };
+        let spec = RunSpec { task: Task::Pusher, algo: Algo::Trgail, variant: None, trajectories: 1, seed: 0 };
         let cfg = spec.config(&TrainConfig { steps: 1000, record: false, ..TrainConfig::default() });
         let rec = record("pusher", Algo::Trgail, 1, 0, 60.0, None);
         let text = serde_json::to_string_pretty(&rec).unwrap();
@@ -530,7 +543,7 @@ mod tests {
             record("pusher", Algo::Ppo, 0, 0, 12.0, None),
             record("pusher", Algo::Bc, 5, 0, 3.3, Some((2_000, 1.0))),
         ];
-        let layout = Layout::new(&[Task::Pusher], &[Algo::Trgail, Algo::Ppo, Algo::Bc], &[1, 5], &records);
+        let layout = Layout::new(&[Task::Pusher], &[Algo::Trgail, Algo::Ppo, Algo::Bc].map(Row::plain), &[1, 5], &records);
         assert_eq!(layout.tasks, ["pusher"]);
         assert_eq!(layout.trajectories, [1, 5]);
         let demos = BTreeMap::from([(("pusher".to_string(), 1), 71.0)]);
@@ -542,7 +555,7 @@ mod tests {
         assert!(md.contains("| Expert (paper) | 72.0 | 70.0 |"), "{md}");
         assert!(md.contains("| Expert (our demos) | 71.0 | — |"), "{md}");
         // mean ± sample sd over two seeds, then the paper; a missing cell keeps the paper's value.
-        assert!(md.contains("| trgail | 65.0 ± 1.4 (2 seeds) / paper 65.7 | — / paper 72.2 |"), "{md}");
+        assert!(md.contains("| trgail | 65.0 ± 1.4 (2 seeds: 64.0, 66.0) / paper 65.7 | — / paper 72.2 |"), "{md}");
         // ppo's single run fills every column; the paper has no ppo row.
         assert!(md.contains("| ppo ¹ | 12.0 (1 seed) / paper — | 12.0 (1 seed) / paper — |"), "{md}");
         assert!(md.contains("| bc | — / paper 0.0 | 3.3 (1 seed) / paper 1.4 |"), "{md}");
@@ -556,9 +569,9 @@ mod tests {
         let mut more = records.clone();
         more.push(record("thrower", Algo::Gail, 10, 0, 80.0, None));
         more[4].config["steps"] = 5.into();
-        let layout = Layout::new(&[Task::Pusher], &[Algo::Trgail], &[1], &more);
+        let layout = Layout::new(&[Task::Pusher], &[Row::plain(Algo::Trgail)], &[1], &more);
         assert_eq!(layout.tasks, ["pusher", "thrower"]);
-        assert_eq!(layout.algos, [Algo::Trgail, Algo::Gail, Algo::Ppo, Algo::Bc]);
+        assert_eq!(layout.rows, [Algo::Trgail, Algo::Gail, Algo::Ppo, Algo::Bc].map(Row::plain));
         assert_eq!(layout.trajectories, [1, 5, 10]);
         let md = render_markdown(&more, &layout, &header(), &BTreeMap::new());
         assert!(md.contains("**Note:** 1 of the 5 runs"), "{md}");
@@ -583,6 +596,22 @@ mod tests {
         more[4].seed = 2;
         let md = render_markdown(&more, &layout, &per_task, &BTreeMap::new());
         assert!(md.contains("thrower 3000 · seeds 0, 1, 2 ·"), "{md}");
+        // Variant rows follow their algorithm: the paper's weighting beside the paper's TRGAIL,
+        // the adaptive schedule without a paper value.
+        let variant = |v: &str, score: f64| CellRecord {
+            variant: v.parse::<Row>().unwrap().variant,
+            ..record("pusher", Algo::Trgail, 1, 0, score, None)
+        };
+        let rows = [variant("trgail:adaptive", 70.0), variant("trgail:paper-weighting", 60.0), records[0].clone()];
+        let layout = Layout::new(&[Task::Pusher], &[], &[1], &rows);
+        let md = render_markdown(&rows, &layout, &header(), &BTreeMap::new());
+        let at = |needle: &str| md.find(needle).unwrap_or_else(|| panic!("no {needle:?} in {md}"));
+        let (plain, paper, adaptive) = (
+            at("| trgail | 64.0 (1 seed) / paper 65.7 |"),
+            at("| trgail (paper's weighting: w_il 1, ψ log D) | 60.0 (1 seed) / paper 65.7 |"),
+            at("| trgail (adaptive w_il) | 70.0 (1 seed) / paper — |"),
+        );
+        assert!(plain < paper && paper < adaptive, "{md}");
     }
 
     #[test]
@@ -608,7 +637,7 @@ mod tests {
         let c = record("pusher", Algo::Trgail, 5, 0, 3.0, None);
         for r in [&a, &b, &c] {
             let spec =
-                RunSpec { task: r.task.parse().unwrap(), algo: r.algo, trajectories: r.trajectories, seed: r.seed };
+                RunSpec { task: r.task.parse().unwrap(), algo: r.algo, variant: r.variant, trajectories: r.trajectories, seed: r.seed };
             write_atomic(&dir.join(format!("{}.json", spec.name())), &serde_json::to_string(r).unwrap()).unwrap();
         }
         std::fs::write(dir.join("broken.json"), "{").unwrap();

@@ -1,10 +1,10 @@
 //! `paper-table.md`: per task, the scores (mean ± sd over seeds, beside the paper's) and the
 //! steps to 90 % of each run's score.
 
-use super::cells::{algo_rank, CellRecord};
+use super::cells::CellRecord;
 use super::paper::paper_score;
+use super::rows::{Row, Variant};
 use serde_json::Value;
-use crate::config::Algo;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use trgail_actor::Task;
@@ -15,23 +15,23 @@ use trgail_actor::Task;
 pub struct Layout {
     /// Task names.
     pub tasks: Vec<String>,
-    /// Algorithms (rows).
-    pub algos: Vec<Algo>,
+    /// Rows: algorithms and their variants.
+    pub rows: Vec<Row>,
     /// Trajectory counts (columns).
     pub trajectories: Vec<usize>,
 }
 
 impl Layout {
-    /// The grid's tasks, algorithms and trajectories united with the records'.
-    pub fn new(tasks: &[Task], algos: &[Algo], trajectories: &[usize], records: &[CellRecord]) -> Layout {
+    /// The grid's tasks, rows and trajectories united with the records'.
+    pub fn new(tasks: &[Task], rows: &[Row], trajectories: &[usize], records: &[CellRecord]) -> Layout {
         let mut task_names: Vec<String> = tasks.iter().map(|t| t.name().to_string()).collect();
         task_names.extend(records.iter().map(|r| r.task.clone()));
         let task_rank = |t: &String| (Task::ALL.iter().position(|k| k.name() == t).unwrap_or(usize::MAX), t.clone());
         task_names.sort_by_key(task_rank);
         task_names.dedup();
-        let mut algos: Vec<Algo> = algos.iter().copied().chain(records.iter().map(|r| r.algo)).collect();
-        algos.sort_by_key(|&a| algo_rank(a));
-        algos.dedup();
+        let mut rows: Vec<Row> = rows.iter().copied().chain(records.iter().map(CellRecord::row)).collect();
+        rows.sort_by_key(Row::rank);
+        rows.dedup();
         let mut trajectories: Vec<usize> = trajectories
             .iter()
             .copied()
@@ -39,7 +39,7 @@ impl Layout {
             .collect();
         trajectories.sort_unstable();
         trajectories.dedup();
-        Layout { tasks: task_names, algos, trajectories }
+        Layout { tasks: task_names, rows, trajectories }
     }
 }
 
@@ -78,13 +78,22 @@ pub fn mean_sd(xs: &[f64]) -> Option<(f64, Option<f64>)> {
     Some((mean, sd))
 }
 
-/// The records of one table cell: `algo` on `task`; for an algorithm without
+/// The records of one table cell: `row` on `task`; for an algorithm without
 /// demonstrations every trajectory count shares its records.
-pub(super) fn cell<'a>(records: &'a [CellRecord], task: &str, algo: Algo, trajectories: usize) -> Vec<&'a CellRecord> {
+pub(super) fn cell<'a>(records: &'a [CellRecord], task: &str, row: Row, trajectories: usize) -> Vec<&'a CellRecord> {
     records
         .iter()
-        .filter(|r| r.task == task && r.algo == algo && (!algo.uses_demos() || r.trajectories == trajectories))
+        .filter(|r| r.task == task && r.row() == row && (!row.algo.uses_demos() || r.trajectories == trajectories))
         .collect()
+}
+
+/// The paper's number for `row`: its algorithm's, except for a variant the paper did not
+/// run (the adaptive schedule, its proposed future work).
+fn paper_for(task: &str, row: Row, trajectories: usize) -> Option<f64> {
+    match row.variant {
+        Some(Variant::Adaptive) => None,
+        Some(Variant::PaperWeighting) | None => paper_score(task, Some(row.algo), trajectories),
+    }
 }
 
 pub(super) fn seeds_text(n: usize) -> String {
@@ -99,12 +108,15 @@ pub(super) fn paper_text(v: Option<f64>) -> String {
     v.map_or("—".into(), |v| format!("{v:.1}"))
 }
 
-/// "ours mean ± sd (n seeds) / paper X" ("—" where either is missing).
+/// "ours mean ± sd (n seeds: each seed's score) / paper X" ("—" where either is missing).
 pub(super) fn score_cell(records: &[&CellRecord], paper: Option<f64>) -> String {
     let scores: Vec<f64> = records.iter().map(|r| r.score).collect();
     let ours = match mean_sd(&scores) {
         None => "—".to_string(),
-        Some((m, Some(sd))) => format!("{m:.1} ± {sd:.1} ({})", seeds_text(scores.len())),
+        Some((m, Some(sd))) => {
+            let each: Vec<String> = scores.iter().map(|x| format!("{x:.1}")).collect();
+            format!("{m:.1} ± {sd:.1} ({}: {})", seeds_text(scores.len()), each.join(", "))
+        }
         Some((m, None)) => format!("{m:.1} ({})", seeds_text(1)),
     };
     format!("{ours} / paper {}", paper_text(paper))
@@ -160,11 +172,11 @@ pub(super) fn row(out: &mut String, name: &str, cells: impl IntoIterator<Item = 
     out.push('\n');
 }
 
-pub(super) fn row_name(algo: Algo) -> String {
-    if algo.uses_demos() {
-        algo.name().to_string()
+pub(super) fn row_name(r: Row) -> String {
+    if r.algo.uses_demos() {
+        r.label()
     } else {
-        format!("{} ¹", algo.name())
+        format!("{} ¹", r.label())
     }
 }
 
@@ -218,10 +230,11 @@ pub fn render_markdown(
     }
     out.push_str(
         "Score: the best policy's mean episode score (0–100) over the evaluation episodes, \
-         mean ± sample standard deviation over seeds (no sd for one seed), then the paper's value. \
+         mean ± sample standard deviation over seeds (no sd for one seed) and each seed's score, \
+         then the paper's value. \
          \"—\": no result.\n",
     );
-    if layout.algos.iter().any(|a| !a.uses_demos()) {
+    if layout.rows.iter().any(|r| !r.algo.uses_demos()) {
         out.push_str(
             "\n¹ uses no demonstrations: one run per task and seed, repeated in every column; \
              the paper has no such row.\n",
@@ -242,9 +255,9 @@ pub fn render_markdown(
                 ks.iter().map(|&k| demo_scores.get(&(task.clone(), k)).map_or("—".into(), |v| format!("{v:.1}")));
             row(&mut out, "Expert (our demos)", demos);
         }
-        for &algo in &layout.algos {
-            let cells = ks.iter().map(|&k| score_cell(&cell(records, task, algo, k), paper_score(task, Some(algo), k)));
-            row(&mut out, &row_name(algo), cells);
+        for &r in &layout.rows {
+            let cells = ks.iter().map(|&k| score_cell(&cell(records, task, r, k), paper_for(task, r, k)));
+            row(&mut out, &row_name(r), cells);
         }
         out.push_str(
             "\n### Env steps / wall seconds until the training curve first reached 90 % of the run's score\n\n\
@@ -252,8 +265,8 @@ pub fn render_markdown(
              seeds with score 0 are left out.\n\n",
         );
         table_head(&mut out, "algorithm", ks);
-        for &algo in &layout.algos {
-            row(&mut out, &row_name(algo), ks.iter().map(|&k| speed_cell(&cell(records, task, algo, k))));
+        for &r in &layout.rows {
+            row(&mut out, &row_name(r), ks.iter().map(|&k| speed_cell(&cell(records, task, r, k))));
         }
     }
     out
