@@ -5,6 +5,7 @@
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
+use crate::demos::DemoSet;
 use trgail_discriminator::DiscSettings;
 use trgail_learner::{BcConfig, PpoConfig, RewardConfig, RewardKind, RewardSettings};
 
@@ -94,8 +95,13 @@ pub struct TrainConfig {
     /// The environment reward the learner uses as `r_task`: task (binary achievement, the
     /// paper's) or dense (shaped, for training experts).
     pub reward: RewardKind,
-    /// Demonstrations file (MCAP of ExpertBatch); unset = the shipped demos of the task.
+    /// Demonstrations file (MCAP of ExpertBatch); unset = the shipped demos of the task, of
+    /// the set `demo_set` names.
     pub demos: Option<PathBuf>,
+    /// Which shipped demonstrations a run without a `demos` file uses: `sampled` (the
+    /// expert's actions sampled from its policy, the paper's τ_E ∼ π_E) or `mean` (its mean
+    /// action).
+    pub demo_set: DemoSet,
     /// Demonstration trajectories used (the first K of the file).
     pub trajectories: usize,
     /// Env steps to consume in total.
@@ -140,6 +146,7 @@ impl Default for TrainConfig {
             algo: Algo::Trgail,
             reward: RewardKind::Task,
             demos: None,
+            demo_set: DemoSet::Sampled,
             trajectories: 1,
             steps: 1_000_000,
             actors: 2,

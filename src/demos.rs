@@ -6,6 +6,7 @@
 use crate::logfmt::{message_encoding, schema_name};
 use crate::record::{LogReader, LogWriter};
 use anyhow::{bail, Context};
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 use trgail_actor::Task;
 use trgail_proto::{decode, encode, ExpertBatch, Message};
@@ -24,24 +25,64 @@ pub fn write(path: &Path, run: &str, batches: &[ExpertBatch]) -> anyhow::Result<
     Ok(())
 }
 
-/// The demonstrations shipped with trgail (15 trajectories per task, see
-/// `data/demos/`), embedded in the binary.
-fn shipped(task: Task) -> &'static [u8] {
-    match task {
-        Task::Pusher => include_bytes!("../data/demos/pusher.mcap"),
-        Task::Striker => include_bytes!("../data/demos/striker.mcap"),
-        Task::Thrower => include_bytes!("../data/demos/thrower.mcap"),
+/// Which of the two shipped demonstration sets a run uses (when it names no `demos` file).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DemoSet {
+    /// Actions sampled from the expert's Gaussian policy (the paper's τ_E ∼ π_E;
+    /// `data/demos/<task>-sampled.mcap`, `trgail expert record --stochastic`).
+    Sampled,
+    /// The expert's mean action (`data/demos/<task>.mcap`).
+    Mean,
+}
+
+impl DemoSet {
+    /// The name in configs and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            DemoSet::Sampled => "sampled",
+            DemoSet::Mean => "mean",
+        }
     }
 }
 
-/// The first `trajectories` demonstrations of `task`: from `path`, or the shipped ones.
+impl std::fmt::Display for DemoSet {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for DemoSet {
+    type Err = String;
+    fn from_str(s: &str) -> Result<DemoSet, String> {
+        [DemoSet::Sampled, DemoSet::Mean]
+            .into_iter()
+            .find(|d| d.name() == s)
+            .ok_or_else(|| format!("unknown demonstration set {s:?}: expected sampled or mean"))
+    }
+}
+
+/// The demonstrations shipped with trgail (15 trajectories per task and set, see
+/// `data/demos/`), embedded in the binary.
+fn shipped(task: Task, set: DemoSet) -> &'static [u8] {
+    match (task, set) {
+        (Task::Pusher, DemoSet::Mean) => include_bytes!("../data/demos/pusher.mcap"),
+        (Task::Striker, DemoSet::Mean) => include_bytes!("../data/demos/striker.mcap"),
+        (Task::Thrower, DemoSet::Mean) => include_bytes!("../data/demos/thrower.mcap"),
+        (Task::Pusher, DemoSet::Sampled) => include_bytes!("../data/demos/pusher-sampled.mcap"),
+        (Task::Striker, DemoSet::Sampled) => include_bytes!("../data/demos/striker-sampled.mcap"),
+        (Task::Thrower, DemoSet::Sampled) => include_bytes!("../data/demos/thrower-sampled.mcap"),
+    }
+}
+
+/// The first `trajectories` demonstrations of `task`: from `path`, or the shipped `set`.
 /// Refuses a file of another task and one with fewer trajectories than asked for.
-pub fn load(path: Option<&Path>, task: Task, trajectories: usize) -> anyhow::Result<Vec<ExpertBatch>> {
+pub fn load(path: Option<&Path>, set: DemoSet, task: Task, trajectories: usize) -> anyhow::Result<Vec<ExpertBatch>> {
     let (mut batches, name) = match path {
         Some(p) => (read(p)?, p.display().to_string()),
         None => {
-            let name = format!("<shipped {} demos>", task.name());
-            let reader = LogReader::from_bytes(Path::new(&name), shipped(task).to_vec())?;
+            let name = format!("<shipped {} demos, {set} actions>", task.name());
+            let reader = LogReader::from_bytes(Path::new(&name), shipped(task, set).to_vec())?;
             (read_from(&reader)?, name)
         }
     };

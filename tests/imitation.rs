@@ -126,7 +126,7 @@ fn bad_demonstrations_are_refused_with_clear_errors() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("not an MCAP file"), "{err}");
     // A demonstrations file written by another protocol version.
-    let demo = trgail::demos::load(None, trgail_actor::Task::Pusher, 1).unwrap().remove(0);
+    let demo = trgail::demos::load(None, trgail::demos::DemoSet::Mean, trgail_actor::Task::Pusher, 1).unwrap().remove(0);
     let mut bytes = trgail_proto::encode(&demo).unwrap();
     bytes[4..6].copy_from_slice(&(trgail_proto::PROTOCOL_VERSION + 1).to_le_bytes());
     let future = dir.join("future.mcap");

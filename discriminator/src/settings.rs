@@ -23,6 +23,9 @@ pub struct DiscSettings {
     /// Hidden layer widths.
     pub hidden: Vec<usize>,
     /// Weight of the zero-centred gradient penalty `E‖∂logit/∂x‖²` on expert rows (0 = off).
+    /// The default, 10, with `entropy_bonus` 1e-3, keeps D from saturating: without either,
+    /// mean D on the agent's data fell to ~0.03 on Thrower (README, "Calibrating the
+    /// discriminator").
     pub grad_penalty: f64,
     /// Weight of the Bernoulli entropy of D, subtracted from the loss (0 = off).
     pub entropy_bonus: f64,
@@ -49,8 +52,8 @@ impl Default for DiscSettings {
             max_grad_norm: 10.0,
             batch: 512,
             hidden: vec![64, 64],
-            grad_penalty: 0.0,
-            entropy_bonus: 0.0,
+            grad_penalty: 10.0,
+            entropy_bonus: 1e-3,
             label_smoothing: 0.0,
             agent_replay: 50_000,
             obs_clip: trgail_nets::DEFAULT_OBS_CLIP,

@@ -82,10 +82,19 @@ fn separates_expert_from_random_actions_on_held_out_data() {
     let start = Instant::now();
     let expert = Expert::new();
     let mut rng = ChaCha8Rng::seed_from_u64(1);
-    // batch 256 and a 100k replay: the settings this test was calibrated with.
+    // batch 256 and a 100k replay, no regularisers: the settings this test was calibrated
+    // with (the default gradient penalty keeps D's logits small, far from this test's > 0.9
+    // accuracies; it is meant for the agent-vs-expert game, not a fixed data set).
     let mut d = Discriminator::new(DiscConfig {
         seed: 3,
-        settings: DiscSettings { lr: 2e-3, batch: 256, agent_replay: 100_000, ..DiscSettings::default() },
+        settings: DiscSettings {
+            lr: 2e-3,
+            batch: 256,
+            agent_replay: 100_000,
+            grad_penalty: 0.0,
+            entropy_bonus: 0.0,
+            ..DiscSettings::default()
+        },
         ..DiscConfig::default()
     })
     .expect("default config is valid");
@@ -159,12 +168,20 @@ fn options_and_errors() {
 
 #[test]
 fn label_smoothing_keeps_expert_d_below_its_target() {
-    // Expert and agent rows that are trivially separable: without smoothing D on expert rows
-    // heads for 1; with one-sided smoothing 0.2 it settles near 0.8.
+    // Expert and agent rows that are trivially separable: without smoothing (and without the
+    // other regularisers) D on expert rows heads for 1; with one-sided smoothing 0.2 it
+    // settles near 0.8.
     let mean_expert_d = |label_smoothing: f64| {
         let mut d = Discriminator::new(DiscConfig {
             seed: 4,
-            settings: DiscSettings { lr: 3e-3, batch: 256, label_smoothing, ..DiscSettings::default() },
+            settings: DiscSettings {
+                lr: 3e-3,
+                batch: 256,
+                label_smoothing,
+                grad_penalty: 0.0,
+                entropy_bonus: 0.0,
+                ..DiscSettings::default()
+            },
             ..DiscConfig::default()
         })
         .expect("valid config");

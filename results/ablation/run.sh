@@ -4,7 +4,7 @@
 # settings. Resumable: a run whose summary.json exists is skipped, a partial one is redone.
 #
 #   results/ablation/run.sh [VARIANT ...]     (default: every variant, in the order below)
-#   STEPS=1000000 SEEDS="0 1" TRGAIL=target/release/trgail results/ablation/run.sh
+#   STEPS=1000000 SEEDS="0 1" TRGAIL=target/release/trgail CASES="striker trgail 10" results/ablation/run.sh
 #
 # Then `python3 results/ablation/table.py` prints the table (README, "Calibrating D").
 set -euo pipefail
@@ -24,9 +24,16 @@ variants=(
   "sampled-gp10-2steps|--demos data/demos/{task}-sampled.mcap --grad-penalty 10 --disc-steps-per-update 2"
   "sampled-gp10-anneal|--demos data/demos/{task}-sampled.mcap --grad-penalty 10 --disc-anneal-lr true"
   "sampled-gp10-ls|--demos data/demos/{task}-sampled.mcap --grad-penalty 10 --disc-label-smoothing 0.1"
+  "gp10-ent|--grad-penalty 10 --disc-entropy 0.001"
+  "gp10-ent-ls|--grad-penalty 10 --disc-entropy 0.001 --disc-label-smoothing 0.1"
+  "sampled-gp10-ent-ls|--demos data/demos/{task}-sampled.mcap --grad-penalty 10 --disc-entropy 0.001 --disc-label-smoothing 0.1"
+  "gp1-ent|--grad-penalty 1 --disc-entropy 0.001"
+  "gp10-ent-wil1|--grad-penalty 10 --disc-entropy 0.001 --w-il 1"
+  "gp10-ent-nlog1md|--grad-penalty 10 --disc-entropy 0.001 --psi neg-log-1m-d"
+  "gp10-ent-logit|--grad-penalty 10 --disc-entropy 0.001 --psi logit"
 )
-# task algo trajectories
-cases=("thrower gail 15" "striker trgail 10")
+# task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
+IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"
 
 wanted=("$@")
 for seed in $seeds; do

@@ -10,6 +10,7 @@
 
 use super::parse_task;
 use crate::config::{Algo, TrainConfig};
+use crate::demos::DemoSet;
 use clap::Args;
 use std::path::PathBuf;
 use std::sync::OnceLock;
@@ -117,6 +118,8 @@ impl ActorSettings {
 pub struct DemoArgs {
     #[arg(long, value_name = "FILE", help = help_for("Demonstrations (MCAP of ExpertBatch, e.g. from `trgail expert record`).", "demos", "the shipped demos of the task"))]
     pub demos: Option<PathBuf>,
+    #[arg(long, value_name = "SET", value_parser = |s: &str| s.parse::<DemoSet>(), help = h("Shipped demonstrations used without --demos: sampled (the expert's actions sampled from its policy, as the paper's) or mean (its mean action).", "demo_set"))]
+    pub demo_set: Option<DemoSet>,
     #[arg(long, value_name = "K", help = h("Use the first K demonstration trajectories.", "trajectories"))]
     pub trajectories: Option<usize>,
 }
@@ -127,6 +130,7 @@ impl DemoArgs {
         if let Some(d) = &self.demos {
             c.demos = Some(d.clone());
         }
+        set(&mut c.demo_set, &self.demo_set);
         set(&mut c.trajectories, &self.trajectories);
     }
 }

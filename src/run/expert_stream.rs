@@ -29,7 +29,7 @@ impl ExpertStream {
     /// publishes them.
     pub fn start(ctx: &RunContext, zenoh: &ZenohArgs) -> anyhow::Result<ExpertStream> {
         let (cfg, task) = (&ctx.cfg, ctx.tm.task);
-        let batches = crate::demos::load(cfg.demos.as_deref(), task, cfg.trajectories)?;
+        let batches = crate::demos::load(cfg.demos.as_deref(), cfg.demo_set, task, cfg.trajectories)?;
         let bus = Arc::new(Bus::open(zenoh, "expert-stream")?);
         let server = ExpertServer::start(&bus, &batches)?;
         let steps: u32 = batches.iter().map(|b| b.steps).sum();

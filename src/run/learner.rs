@@ -28,7 +28,7 @@ fn bc_plan(cfg: &TrainConfig, tm: &TaskModel) -> anyhow::Result<Option<BcPlan>> 
     if !cfg.algo.uses_bc() {
         return Ok(None);
     }
-    let batches = crate::demos::load(cfg.demos.as_deref(), tm.task, cfg.trajectories)?;
+    let batches = crate::demos::load(cfg.demos.as_deref(), cfg.demo_set, tm.task, cfg.trajectories)?;
     let (mut obs, mut act) = (Vec::new(), Vec::new());
     for b in &batches {
         obs.extend_from_slice(&b.obs);

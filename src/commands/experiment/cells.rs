@@ -277,7 +277,12 @@ pub fn cell_status(text: Option<&str>, spec: &RunSpec, cfg: &TrainConfig) -> Cel
     if !record.score.is_finite() || !record.final_score.is_finite() {
         return CellStatus::Corrupt("its score is not a finite number".into());
     }
-    let old: TrainConfig = match serde_json::from_value(record.config.clone()) {
+    // Cells written before `demo_set` existed used the mean-action demonstrations.
+    let mut old_config = record.config.clone();
+    if let Some(obj) = old_config.as_object_mut() {
+        obj.entry("demo_set").or_insert_with(|| Value::from(crate::demos::DemoSet::Mean.name()));
+    }
+    let old: TrainConfig = match serde_json::from_value(old_config) {
         Ok(c) => c,
         Err(e) => return CellStatus::Stale(format!("made by a version whose config this one cannot read ({e})")),
     };
@@ -323,7 +328,8 @@ fn paired<'a>(
 
 /// `cfg` as JSON without the settings its algorithm never reads, so that changing, say, the
 /// discriminator's defaults does not invalidate finished PPO or BC runs: the `[disc]` section
-/// matters only to trgail and gail, `[bc]` only to bc and bc+ppo, and of `[imitation]`
+/// matters only to trgail and gail, `[bc]` only to bc and bc+ppo, the demonstrations (`demos`,
+/// `demo_set`) only to the algorithms that use them, and of `[imitation]`
 /// trgail reads everything, gail all but `w_task`, ppo and bc+ppo only `w_task`, bc nothing;
 /// bc does not read `steps` either (its length is `bc.steps`).
 pub(super) fn effective_settings(cfg: &TrainConfig) -> serde_json::Result<Value> {
@@ -334,6 +340,10 @@ pub(super) fn effective_settings(cfg: &TrainConfig) -> serde_json::Result<Value>
     }
     if !cfg.algo.uses_bc() {
         obj.remove("bc");
+    }
+    if !cfg.algo.uses_demos() {
+        obj.remove("demos");
+        obj.remove("demo_set");
     }
     if !cfg.algo.uses_step_budget() {
         obj.remove("steps");

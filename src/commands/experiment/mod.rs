@@ -77,6 +77,8 @@ struct Plan {
     demo_scores: BTreeMap<(String, usize), f64>,
     /// Where the demonstrations come from (for tasks of earlier grids found in `cells/`).
     demos: Option<std::path::PathBuf>,
+    /// Which shipped set, without a `demos` file.
+    demo_set: crate::demos::DemoSet,
 }
 
 impl Plan {
@@ -86,7 +88,7 @@ impl Plan {
         let layout = Layout::new(&self.tasks, &self.rows, &self.trajectories, &records);
         // Cells of earlier grids may cover tasks and trajectory counts this one does not.
         let mut demo_scores = self.demo_scores.clone();
-        let cfg = TrainConfig { demos: self.demos.clone(), ..TrainConfig::default() };
+        let cfg = TrainConfig { demos: self.demos.clone(), demo_set: self.demo_set, ..TrainConfig::default() };
         for name in &layout.tasks {
             let Ok(task) = name.parse::<Task>() else { continue };
             for &k in &layout.trajectories {
@@ -117,7 +119,7 @@ fn unique<T: PartialEq + Copy>(xs: &[T]) -> Vec<T> {
 
 /// Mean episode score of the first `trajectories` demonstrations of `task`.
 fn demo_score(cfg: &TrainConfig, task: Task, trajectories: usize) -> anyhow::Result<f64> {
-    let batches = crate::demos::load(cfg.demos.as_deref(), task, trajectories)?;
+    let batches = crate::demos::load(cfg.demos.as_deref(), cfg.demo_set, task, trajectories)?;
     let scores: Vec<f64> = batches.iter().flat_map(|b| b.episode_scores.iter().map(|&s| f64::from(s))).collect();
     mean_sd(&scores).map(|m| m.0).context("the demonstrations hold no finished episode")
 }
@@ -274,7 +276,7 @@ fn plan_grid(args: &PaperArgs, base: &TrainConfig) -> anyhow::Result<(Plan, Vec<
         generated: host::utc_now(),
         machine: host::machine(),
     };
-    let plan = Plan { tasks, rows, trajectories, header, demo_scores, demos: base.demos.clone() };
+    let plan = Plan { tasks, rows, trajectories, header, demo_scores, demos: base.demos.clone(), demo_set: base.demo_set };
     Ok((plan, runs))
 }
 
@@ -533,6 +535,23 @@ mod tests {
         let mut v: Value = serde_json::from_str(&text).unwrap();
         v["config"].as_object_mut().unwrap().remove("disc");
         assert!(matches!(cell_status(Some(&v.to_string()), &spec, &cfg), CellStatus::Cached(_)));
+        // ...except demo_set: a cell from before it existed used the mean-action demos, so it
+        // is stale against the sampled ones and current for `demo_set = "mean"`; PPO reads no
+        // demos at all.
+        use crate::demos::DemoSet;
+        let mut v: Value = serde_json::from_str(&text).unwrap();
+        v["config"].as_object_mut().unwrap().remove("demo_set");
+        let sampled = TrainConfig { demo_set: DemoSet::Sampled, ..cfg.clone() };
+        match cell_status(Some(&v.to_string()), &spec, &sampled) {
+            CellStatus::Stale(why) => assert!(why.contains("demo_set"), "{why}"),
+            s => panic!("{s:?}"),
+        }
+        let mean = TrainConfig { demo_set: DemoSet::Mean, ..cfg.clone() };
+        assert!(matches!(cell_status(Some(&v.to_string()), &spec, &mean), CellStatus::Cached(_)));
+        let mut v: Value = serde_json::from_str(&ppo_text).unwrap();
+        v["config"].as_object_mut().unwrap().remove("demo_set");
+        let ppo_sampled = TrainConfig { demo_set: DemoSet::Sampled, ..ppo_cfg.clone() };
+        assert!(matches!(cell_status(Some(&v.to_string()), &ppo, &ppo_sampled), CellStatus::Cached(_)));
     }
 
     #[test]
