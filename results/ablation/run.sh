@@ -53,6 +53,8 @@ for seed in $seeds; do
         --steps "$steps" --no-progress --no-record --run-dir "$dir" ${flags//\{task\}/$task} \
         >"$dir.log" 2>&1 || { echo "failed: see $dir.log"; continue; }
       mv "$dir.log" "$dir/train.log"
+      # Keep what the table and a re-score need: config, metrics, curve, summary, best policy.
+      rm -rf "$dir/checkpoints/latest" "$dir/checkpoints/final.safetensors" "$dir/disc"
     done
   done
 done
