@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# The paper's grid with the calibrated defaults, in resumable parts (each part is one
+# `trgail experiment paper` invocation; a finished cell is reused, so any part can be run
+# again to continue). Parts in the order they were run; later parts fill the table.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+bin=${TRGAIL:-target/release/trgail}
+out=results/calibrated
+run() { "$bin" experiment paper --out "$out" --steps 3000000 "$@"; }
+part=${1:-all}
+case $part in
+  1|all) run --tasks thrower --trajectories 15 --algos gail,trgail --seeds 2 ;;&
+  2|all) run --tasks thrower --trajectories 5,10 --algos trgail --seeds 2 ;;&
+  3|all) run --tasks striker --trajectories 10 --algos trgail --seeds 2 ;;&
+  4|all) run --tasks thrower --trajectories 15 --algos trgail:paper-weighting --seeds 2 ;;&
+  *) ;;
+esac
