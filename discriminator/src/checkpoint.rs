@@ -29,8 +29,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use trgail_nets::checkpoint::{
-    check_format, create_dir, read_json, read_tensors, read_vars, write_json, write_tensors,
-    write_vars,
+    create_dir, read_meta, read_tensors, read_vars, write_json, write_tensors, write_vars,
 };
 use trgail_nets::{disc_tensors, CheckpointError, ObsNormalizer};
 use trgail_proto::ObsNormState;
@@ -40,7 +39,7 @@ use crate::trainer::{DiscConfig, Discriminator};
 
 /// Format tag of `meta.json`; a checkpoint of another format is refused.
 /// Format 2 nests the hyper-parameters under `config.settings` (a `DiscSettings`).
-pub const CHECKPOINT_FORMAT: &str = "trgail-discriminator-checkpoint/2";
+pub const CHECKPOINT_FORMAT: &str = "trgail-discriminator-checkpoint/3";
 /// The network's file in a checkpoint directory.
 pub const CHECKPOINT_WEIGHTS: &str = "disc.safetensors";
 /// The optimizer's file.
@@ -116,8 +115,7 @@ impl Discriminator {
     /// the file.
     pub fn load_checkpoint(dir: &Path) -> Result<Discriminator, DiscError> {
         let meta_path = dir.join(CHECKPOINT_META);
-        let meta: Meta = read_json(&meta_path)?;
-        check_format(&meta_path, &meta.format.as_str(), &CHECKPOINT_FORMAT)?;
+        let meta: Meta = read_meta(&meta_path, &CHECKPOINT_FORMAT)?;
         let corrupt = CheckpointError::corrupt(&meta_path);
         let mut d = Discriminator::new(meta.config).map_err(|e| corrupt(e.to_string()))?;
 

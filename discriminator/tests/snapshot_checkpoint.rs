@@ -229,8 +229,8 @@ fn missing_corrupt_and_mismatched_checkpoints_are_clear_errors() {
     ));
     for (from, to) in [
         (
+            "trgail-discriminator-checkpoint/3",
             "trgail-discriminator-checkpoint/2",
-            "trgail-discriminator-checkpoint/1",
         ),
         ("\"batch\": 64", "\"batch\": 1"),
         ("\"word_pos\": \"", "\"word_pos\": \"x"),

@@ -22,8 +22,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 use trgail_nets::checkpoint::{
-    check_format, create_dir, read_json, read_tensors, read_vars, write_json, write_tensors,
-    write_vars,
+    create_dir, read_meta, read_tensors, read_vars, write_json, write_tensors, write_vars,
 };
 use trgail_nets::{CheckpointError, ObsNormalizer};
 use trgail_proto::{NetSpec, ObsNormState};
@@ -193,8 +192,7 @@ impl Ppo {
     /// naming the file.
     pub fn load_checkpoint(dir: &Path) -> Result<(Ppo, serde_json::Value), LearnerError> {
         let meta_path = dir.join(META_FILE);
-        let meta: Meta = read_json(&meta_path)?;
-        check_format(&meta_path, &meta.format, &CHECKPOINT_FORMAT)?;
+        let meta: Meta = read_meta(&meta_path, &CHECKPOINT_FORMAT)?;
         let corrupt = CheckpointError::corrupt(&meta_path);
         let mut ppo = Ppo::new(meta.config, meta.spec).map_err(|e| corrupt(e.to_string()))?;
         read_vars(

@@ -119,6 +119,28 @@ pub fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T, CheckpointError>
     })
 }
 
+/// Reads a `meta.json` whose `format` field must equal `expected`, checking it before the
+/// rest is parsed: a checkpoint of another format (whose other fields this build may not
+/// know) is refused as such ([`check_format`]'s error), not as malformed JSON.
+pub fn read_meta<T: DeserializeOwned, F: Serialize>(
+    path: &Path,
+    expected: &F,
+) -> Result<T, CheckpointError> {
+    let json = |source| CheckpointError::Json { path: path.to_path_buf(), source };
+    let raw: serde_json::Value = read_json(path)?;
+    let want = serde_json::to_value(expected).map_err(json)?;
+    match raw.get("format") {
+        Some(got) if *got == want => serde_json::from_value(raw).map_err(json),
+        got => Err(CheckpointError::Corrupt {
+            path: path.to_path_buf(),
+            reason: match got {
+                Some(got) => format!("format {got}, this build reads {want}"),
+                None => format!("no format field, this build reads {want}"),
+            },
+        }),
+    }
+}
+
 /// Refuses a `meta.json` (at `path`) whose format tag `got` is not the `expected` one of this
 /// build.
 pub fn check_format<F: PartialEq + Debug>(
@@ -188,6 +210,32 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
         create_dir(&dir).unwrap();
         dir
+    }
+
+    #[test]
+    fn meta_files_of_another_format_are_refused_before_their_fields_are_read() {
+        #[derive(Debug, serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        struct Meta {
+            #[allow(dead_code)]
+            format: u32,
+            #[allow(dead_code)]
+            steps: u64,
+        }
+        let dir = temp_dir("meta");
+        let path = dir.join("meta.json");
+        write_json(&path, &serde_json::json!({"format": 1, "steps": 5})).unwrap();
+        assert_eq!(read_meta::<Meta, _>(&path, &1u32).unwrap().steps, 5);
+        // An older format with a field this build does not know: the format is what is wrong.
+        write_json(&path, &serde_json::json!({"format": 0, "samples": 5})).unwrap();
+        let err = read_meta::<Meta, _>(&path, &1u32).unwrap_err();
+        assert_eq!(err.to_string(), format!("{}: format 0, this build reads 1", path.display()));
+        write_json(&path, &serde_json::json!({"steps": 5})).unwrap();
+        assert!(read_meta::<Meta, _>(&path, &1u32).unwrap_err().to_string().contains("no format field"));
+        // The right format with a bad field is a JSON error.
+        write_json(&path, &serde_json::json!({"format": 1, "samples": 5})).unwrap();
+        assert!(matches!(read_meta::<Meta, _>(&path, &1u32), Err(CheckpointError::Json { .. })));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]
