@@ -5,7 +5,6 @@
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-use crate::demos::DemoSet;
 use trgail_discriminator::DiscSettings;
 use trgail_learner::{BcConfig, PpoConfig, RewardConfig, RewardKind, RewardSettings};
 
@@ -79,6 +78,43 @@ impl std::str::FromStr for Algo {
             .into_iter()
             .find(|a| a.name() == s)
             .ok_or_else(|| format!("unknown algorithm {s:?}: expected trgail, gail, ppo, bc or bc+ppo"))
+    }
+}
+
+/// Which of the two shipped demonstration sets a run uses (when it names no `demos` file).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DemoSet {
+    /// Actions sampled from the expert's Gaussian policy (the paper's τ_E ∼ π_E;
+    /// `data/demos/<task>-sampled.mcap`, `trgail expert record --stochastic`).
+    Sampled,
+    /// The expert's mean action (`data/demos/<task>.mcap`).
+    Mean,
+}
+
+impl DemoSet {
+    /// The name in configs and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            DemoSet::Sampled => "sampled",
+            DemoSet::Mean => "mean",
+        }
+    }
+}
+
+impl std::fmt::Display for DemoSet {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for DemoSet {
+    type Err = String;
+    fn from_str(s: &str) -> Result<DemoSet, String> {
+        [DemoSet::Sampled, DemoSet::Mean]
+            .into_iter()
+            .find(|d| d.name() == s)
+            .ok_or_else(|| format!("unknown demonstration set {s:?}: expected sampled or mean"))
     }
 }
 

@@ -3,10 +3,10 @@
 //! with the same log writer and reader as a recorded run (see
 //! [`crate::logfmt`] for the channel conventions).
 
+pub use crate::config::DemoSet;
 use crate::logfmt::{message_encoding, schema_name};
 use crate::record::{LogReader, LogWriter};
 use anyhow::{bail, Context};
-use serde::{Deserialize, Serialize};
 use std::path::Path;
 use trgail_actor::Task;
 use trgail_proto::{decode, encode, ExpertBatch, Message};
@@ -23,43 +23,6 @@ pub fn write(path: &Path, run: &str, batches: &[ExpertBatch]) -> anyhow::Result<
     }
     w.finish()?;
     Ok(())
-}
-
-/// Which of the two shipped demonstration sets a run uses (when it names no `demos` file).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum DemoSet {
-    /// Actions sampled from the expert's Gaussian policy (the paper's τ_E ∼ π_E;
-    /// `data/demos/<task>-sampled.mcap`, `trgail expert record --stochastic`).
-    Sampled,
-    /// The expert's mean action (`data/demos/<task>.mcap`).
-    Mean,
-}
-
-impl DemoSet {
-    /// The name in configs and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            DemoSet::Sampled => "sampled",
-            DemoSet::Mean => "mean",
-        }
-    }
-}
-
-impl std::fmt::Display for DemoSet {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl std::str::FromStr for DemoSet {
-    type Err = String;
-    fn from_str(s: &str) -> Result<DemoSet, String> {
-        [DemoSet::Sampled, DemoSet::Mean]
-            .into_iter()
-            .find(|d| d.name() == s)
-            .ok_or_else(|| format!("unknown demonstration set {s:?}: expected sampled or mean"))
-    }
 }
 
 /// The demonstrations shipped with trgail (15 trajectories per task and set, see
