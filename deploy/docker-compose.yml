@@ -1,34 +1,66 @@
-# Every role in its own container, talking through a zenoh router.
-#   docker compose -f deploy/docker-compose.yml up
-# Results land in ./runs (mounted). Scale actors with --scale actor=N
-# (each needs a distinct --id: the entrypoint uses the container hostname).
-name: trgail
+# trgail under docker compose: every role in its own container, talking through a zenoh
+# router. No registry is needed: build the images on this machine first, then bring it up:
+#
+#   bash deploy/images.sh
+#   docker-compose -f deploy/docker-compose.yml up        (or: docker compose -f ... up)
+#
+# The run trains deploy/compose.toml's config; its files (config.toml, metrics.csv,
+# checkpoints/, disc/, summary.json, curve.svg, log.mcap) land in ./runs/compose on the host.
+# Environment: TRGAIL_STEPS (step budget, default 1000000), TRGAIL_RUNS (host folder for the
+# run, default ../runs from this file), TRGAIL_PORT (the router's port on the host, 7447).
+# More actors: --scale actor=N (each takes its container's hostname as its id).
+# `docker-compose logs -f learner` follows the training. A role that crashes is restarted
+# (restart: on-failure) and rejoins: the learner and discriminator resume from their latest
+# checkpoints (--resume auto). When the learner finishes, every role exits 0 and `up` returns.
+
+x-role: &role
+  image: trgail:latest
+  init: true
+  restart: on-failure
+  environment:
+    RUST_LOG: ${RUST_LOG:-info,zenoh=warn}
+  depends_on:
+    router:
+      condition: service_healthy
+  volumes:
+    - ${TRGAIL_RUNS:-../runs}:/runs
+    - ./compose.toml:/etc/trgail/run.toml:ro
+
 services:
   router:
-    build: { context: .., dockerfile: deploy/Dockerfile }
     image: trgail:latest
-    command: ["router", "--listen", "tcp/0.0.0.0:7447"]
-    ports: ["7447:7447"]
+    init: true
+    command: ["router", "--listen", "tcp/0.0.0.0:7447", "--run", "compose", "--until-run-ends"]
+    ports: ["${TRGAIL_PORT:-7447}:7447"]
+    healthcheck:
+      test: ["CMD", "bash", "-c", "exec 3<>/dev/tcp/127.0.0.1/7447"]
+      interval: 1s
+      timeout: 2s
+      retries: 60
+
   learner:
-    image: trgail:latest
-    depends_on: [router]
-    command: ["learner", "--zenoh-mode", "client", "--connect", "tcp/router:7447", "--run", "compose",
-              "--task", "pusher", "--algo", "trgail", "--trajectories", "1", "--steps", "1000000",
-              "--steps-per-update", "4096", "--run-dir", "/runs/compose"]
-    volumes: ["../runs:/runs"]
-  expert-stream:
-    image: trgail:latest
-    depends_on: [router]
-    command: ["expert-stream", "--zenoh-mode", "client", "--connect", "tcp/router:7447", "--run", "compose",
-              "--task", "pusher", "--trajectories", "1"]
+    <<: *role
+    command: ["learner", "--config", "/etc/trgail/run.toml", "--steps", "${TRGAIL_STEPS:-1000000}",
+              "--zenoh-mode", "client", "--connect", "tcp/router:7447", "--run", "compose",
+              "--run-dir", "/runs/compose", "--resume", "auto"]
+
   discriminator:
-    image: trgail:latest
-    depends_on: [router]
-    command: ["discriminator", "--zenoh-mode", "client", "--connect", "tcp/router:7447", "--run", "compose",
-              "--task", "pusher", "--run-dir", "/runs/compose"]
-    volumes: ["../runs:/runs"]
+    <<: *role
+    command: ["discriminator", "--config", "/etc/trgail/run.toml", "--steps", "${TRGAIL_STEPS:-1000000}",
+              "--zenoh-mode", "client", "--connect", "tcp/router:7447", "--run", "compose",
+              "--run-dir", "/runs/compose", "--resume", "auto"]
+
+  expert-stream:
+    <<: *role
+    command: ["expert-stream", "--config", "/etc/trgail/run.toml",
+              "--zenoh-mode", "client", "--connect", "tcp/router:7447", "--run", "compose"]
+
+  recorder:
+    <<: *role
+    command: ["record", "--out", "/runs/compose/log.mcap", "--learner-timeout", "10",
+              "--zenoh-mode", "client", "--connect", "tcp/router:7447", "--run", "compose"]
+
   actor:
-    image: trgail:latest
-    depends_on: [learner]
+    <<: *role
     deploy: { replicas: 2 }
-    entrypoint: ["sh", "-c", "exec trgail actor --zenoh-mode client --connect tcp/router:7447 --run compose --task pusher --envs 8 --id actor-$$(hostname)"]
+    entrypoint: ["sh", "-c", "exec trgail actor --config /etc/trgail/run.toml --fragments-per-version 1 --zenoh-mode client --connect tcp/router:7447 --run compose --id actor-$$(hostname)"]

@@ -52,6 +52,11 @@ pub struct WorkerConfig {
     pub backpressure: Option<Credits>,
     /// Stop after this many fragments (None: until stopped).
     pub max_fragments: Option<u64>,
+    /// With backpressure: after waiting this long for a newer snapshot, count the oldest
+    /// unacknowledged fragment as lost (a router restart, a learner restarting) and send
+    /// another, so lost messages cannot stall the run. `None`: wait forever (an in-process
+    /// run, where nothing is lost and synchronous runs stay reproducible).
+    pub credit_timeout: Option<Duration>,
 }
 
 /// The credit rule of [`WorkerConfig::backpressure`].
@@ -106,6 +111,9 @@ pub struct WorkerStats {
     pub send_s: f64,
     /// Seconds waiting for a (newer) policy snapshot.
     pub wait_s: f64,
+    /// Times the wait for a newer snapshot ran past the credit timeout (fragments taken as
+    /// lost and replaced).
+    pub credit_timeouts: u64,
 }
 
 /// The actor loop over one batch of environments.
@@ -143,7 +151,7 @@ impl RolloutWorker {
         stop: &AtomicBool,
     ) -> Result<WorkerStats, WorkerError> {
         let t = Instant::now();
-        let Some(mut policy) = self.wait_policy(source, stop, None) else {
+        let Some(mut policy) = self.wait_policy(source, stop, None, None) else {
             return Ok(self.stats.clone());
         };
         self.stats.wait_s += t.elapsed().as_secs_f64();
@@ -162,10 +170,20 @@ impl RolloutWorker {
                 policy = p;
             }
             if let Some(c) = self.cfg.backpressure {
-                while !c.allows(self.stats.fragments, first_version, policy.version()) {
-                    match self.wait_policy(source, stop, Some(policy.version())) {
+                while !c.allows(self.stats.fragments - self.stats.credit_timeouts, first_version, policy.version()) {
+                    match self.wait_policy(source, stop, Some(policy.version()), self.cfg.credit_timeout) {
                         Some(p) => policy = p,
-                        None => break, // stopped
+                        None if stop.load(Ordering::Relaxed) => break,
+                        None => {
+                            if self.stats.credit_timeouts == 0 {
+                                tracing::warn!(
+                                    version = policy.version(),
+                                    "no newer policy {:?} after sending: taking the last fragment as lost (learner or router restarting?) and sending another (further timeouts are counted in credit_timeouts)",
+                                    self.cfg.credit_timeout.unwrap_or_default()
+                                );
+                            }
+                            self.stats.credit_timeouts += 1;
+                        }
                     }
                 }
             }
@@ -187,16 +205,18 @@ impl RolloutWorker {
         }
     }
 
-    /// Blocks until a loadable snapshot newer than `after` arrives (or stop).
+    /// Blocks until a loadable snapshot newer than `after` arrives; `None` on stop or after
+    /// `timeout`.
     fn wait_policy(
         &mut self,
         source: &mut dyn PolicySource,
         stop: &AtomicBool,
         after: Option<u64>,
+        timeout: Option<Duration>,
     ) -> Option<InferencePolicy> {
         let start = Instant::now();
         let mut warned = 0u64;
-        while !stop.load(Ordering::Relaxed) {
+        while !stop.load(Ordering::Relaxed) && timeout.is_none_or(|t| start.elapsed() < t) {
             if let Some(p) = self.poll_policy(source) {
                 if after.is_none_or(|v| p.version() > v) {
                     return Some(p);
@@ -338,7 +358,15 @@ mod tests {
 
     fn worker(backpressure: Option<Credits>, max: u64) -> RolloutWorker {
         let tm = TaskModel::load(Task::Pusher, None).unwrap();
-        let cfg = WorkerConfig { n_envs: 3, threads: 1, fragment_steps: 50, seed: 4, backpressure, max_fragments: Some(max) };
+        let cfg = WorkerConfig {
+            n_envs: 3,
+            threads: 1,
+            fragment_steps: 50,
+            seed: 4,
+            backpressure,
+            max_fragments: Some(max),
+            credit_timeout: None,
+        };
         RolloutWorker::new(tm, cfg).unwrap()
     }
 
@@ -391,5 +419,20 @@ mod tests {
         let stats = w.run(&mut src, &mut sink, &stop).unwrap();
         t.join().unwrap();
         assert_eq!(stats.fragments, 1);
+    }
+
+    #[test]
+    fn a_credit_timeout_replaces_fragments_the_learner_never_answered() {
+        // No newer snapshot ever comes (the learner lost the fragment): with a timeout the
+        // worker sends another every 50 ms instead of waiting forever.
+        let mut w = worker(Some(Credits { per_version: 1, lead: 1 }), 4);
+        w.cfg.credit_timeout = Some(Duration::from_millis(50));
+        let mut src = Queue { snaps: vec![snapshot(0)], released: 0 };
+        let mut sink = Collect::default();
+        let stats = w.run(&mut src, &mut sink, &AtomicBool::new(false)).unwrap();
+        assert_eq!(stats.fragments, 4);
+        assert_eq!(stats.credit_timeouts, 3);
+        assert!(stats.wait_s >= 0.15, "{}", stats.wait_s);
+        assert!(sink.fragments.iter().all(|f| f.policy_version == 0));
     }
 }

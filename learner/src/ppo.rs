@@ -140,6 +140,13 @@ impl Ppo {
         self.version
     }
 
+    /// Moves the version up to `version` (never down) without an update: a learner resumed
+    /// from a checkpoint older than the last snapshot its previous incarnation published
+    /// numbers its next snapshots above that one, so actors holding it adopt them.
+    pub fn advance_version(&mut self, version: u64) {
+        self.version = self.version.max(version);
+    }
+
     /// Environment steps counted so far (see [`Self::add_env_steps`]).
     pub fn env_steps(&self) -> u64 {
         self.env_steps

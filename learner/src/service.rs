@@ -138,17 +138,37 @@ pub struct ServiceSummary {
     pub rejected: BTreeMap<String, u64>,
     /// Stale fragments dropped.
     pub stale_dropped: u64,
+    /// Versions skipped to number the policy above snapshots an earlier incarnation of this
+    /// learner had published (see [`LearnerService`]); 0 unless resumed from an older
+    /// checkpoint while actors held newer snapshots.
+    pub versions_skipped: u64,
     /// Whether the run stopped for lack of input.
     pub idle_stop: bool,
 }
 
+/// The file in the checkpoint directory holding the last published policy version.
+pub const PUBLISHED_FILE: &str = "published";
+
+/// A fragment may claim a policy version at most this far above the learner's before it is
+/// rejected as one no incarnation of this run's learner can have published.
+pub const MAX_VERSION_JUMP: u64 = 1 << 20;
+
 /// The learner loop around one [`Ppo`].
+///
+/// Versions never go backwards on the wire. A learner resumed from a checkpoint older than
+/// the last snapshot it published before it died meets fragments of versions above its own
+/// (the actors keep the newest snapshot they saw): it then numbers its policy one above the
+/// highest such version and publishes it at once, so those actors adopt it, and drops the
+/// fragments (they count as stale).
 pub struct LearnerService {
     ppo: Ppo,
     cfg: ServiceConfig,
     composer: RewardComposer,
     rejected: BTreeMap<String, u64>,
     stale: u64,
+    versions_skipped: u64,
+    /// The version was advanced and the policy must be published again.
+    republish: bool,
 }
 
 /// Per-run counters of [`LearnerService::run`].
@@ -169,6 +189,8 @@ impl LearnerService {
             cfg,
             rejected: BTreeMap::new(),
             stale: 0,
+            versions_skipped: 0,
+            republish: false,
         }
     }
 
@@ -207,6 +229,7 @@ impl LearnerService {
             wall_s: st.start.elapsed().as_secs_f64(),
             rejected: self.rejected.clone(),
             stale_dropped: self.stale,
+            versions_skipped: self.versions_skipped,
             idle_stop: st.idle_stop,
         })
     }
@@ -217,7 +240,11 @@ impl LearnerService {
         let mut pending: Vec<RolloutFragment> = Vec::new();
         let mut samples = 0usize;
         while self.ppo.env_steps() < self.cfg.total_steps && !stop.load(Ordering::Relaxed) {
-            let Some(f) = self.next_fragment(io, st) else {
+            let next = self.next_fragment(io, st);
+            if std::mem::take(&mut self.republish) {
+                self.publish(io)?;
+            }
+            let Some(f) = next else {
                 if st.idle_stop {
                     break;
                 }
@@ -269,6 +296,11 @@ impl LearnerService {
         };
         if let Err(reason) = self.check(&f) {
             self.reject(f.header.sender.clone(), &reason);
+            return None;
+        }
+        if f.policy_version > self.ppo.version() {
+            self.overtaken(f.policy_version);
+            self.stale += 1;
             return None;
         }
         if self.ppo.version() - f.policy_version > self.cfg.max_policy_lag {
@@ -344,9 +376,40 @@ impl LearnerService {
         Ok(())
     }
 
+    /// Publishes the current policy. With a checkpoint directory, its version is written to
+    /// [`PUBLISHED_FILE`] there first, so a learner resumed from an older checkpoint knows
+    /// which versions are taken ([`Self::continue_numbering`]).
     fn publish(&mut self, io: &mut dyn LearnerIo) -> Result<(), LearnerError> {
+        if let Some(dir) = &self.cfg.checkpoint_dir {
+            trgail_nets::checkpoint::create_dir(dir)?;
+            trgail_nets::checkpoint::write_atomic(&dir.join(PUBLISHED_FILE), self.ppo.version().to_string().as_bytes())?;
+        }
         let snap = self.ppo.snapshot(io.header())?;
         Ok(io.publish_snapshot(snap)?)
+    }
+
+    /// For a learner resumed from a checkpoint: if its previous incarnation published
+    /// versions past the checkpoint (its [`PUBLISHED_FILE`] says so), numbers the policy one
+    /// above the last of them, so the actors that hold it adopt the next snapshot and no
+    /// version number names two different policies. Returns the versions skipped.
+    pub fn continue_numbering(&mut self) -> u64 {
+        let Some(dir) = &self.cfg.checkpoint_dir else { return 0 };
+        let path = dir.join(PUBLISHED_FILE);
+        let Ok(text) = std::fs::read_to_string(&path) else { return 0 };
+        let own = self.ppo.version();
+        match text.trim().parse::<u64>() {
+            Ok(v) if v > own && v - own <= MAX_VERSION_JUMP => {
+                tracing::info!(checkpoint = own, published = v, "the previous learner published past its checkpoint: numbering the policy from {}", v + 1);
+                self.ppo.advance_version(v + 1);
+                self.versions_skipped += v + 1 - own;
+                v + 1 - own
+            }
+            Ok(_) => 0,
+            Err(_) => {
+                tracing::warn!("{} does not hold a version: ignored", path.display());
+                0
+            }
+        }
     }
 
     /// Shape and version checks beyond the codec's own validation.
@@ -358,14 +421,31 @@ impl LearnerService {
                 f.obs_dim, f.act_dim, spec.obs_dim, spec.act_dim
             ));
         }
-        if f.policy_version > self.ppo.version() {
+        if f.policy_version > self.ppo.version().saturating_add(MAX_VERSION_JUMP) {
             return Err(format!(
-                "fragment from policy version {} but the learner is at {}",
+                "fragment from policy version {} but the learner is at {}: more than {MAX_VERSION_JUMP} \
+                 versions ahead, not a snapshot any learner of this run published",
                 f.policy_version,
                 self.ppo.version()
             ));
         }
         Ok(())
+    }
+
+    /// A fragment of `version`, above the learner's own: made with a snapshot that an earlier
+    /// incarnation of this learner published after the checkpoint this one resumed from.
+    /// Numbers the policy above it (published by the loop before the next fragment).
+    fn overtaken(&mut self, version: u64) {
+        let own = self.ppo.version();
+        tracing::warn!(
+            from = own,
+            to = version + 1,
+            "fragments of policy version {version}, above this learner's: an earlier incarnation \
+             published past the checkpoint this one resumed from; numbering the policy above them"
+        );
+        self.ppo.advance_version(version + 1);
+        self.versions_skipped += version + 1 - own;
+        self.republish = true;
     }
 
     fn reject(&mut self, source: String, reason: &str) {

@@ -130,6 +130,13 @@ impl Keys {
         self.join(&["metrics", "*"])
     }
 
+    /// `trgail/<run>/status/<role>`: a role's state changes (JSON), e.g. the learner's
+    /// `{"state": "finished"}` once its training ends, so the other roles stop with success.
+    pub fn status(&self, role: &str) -> Result<String, KeyError> {
+        validate_segment("role", role)?;
+        Ok(self.join(&["status", role]))
+    }
+
     /// `trgail/<run>/alive/<role>/<id>`: the liveliness token of one process.
     pub fn alive(&self, role: &str, id: &str) -> Result<String, KeyError> {
         validate_segment("role", role)?;

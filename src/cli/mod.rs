@@ -6,7 +6,7 @@ mod roles;
 pub mod settings;
 
 pub use roles::{
-    ActorArgs, DiscriminatorArgs, EvalArgs, ExpertStreamArgs, IdleTimeoutArgs, LearnerArgs,
+    ActorArgs, CheckpointKind, DiscriminatorArgs, EvalArgs, ExpertStreamArgs, IdleTimeoutArgs, LearnerArgs,
     LearnerTimeoutArgs, RunDirArgs, TrainArgs,
 };
 pub use settings::TrainOverrides;
@@ -84,6 +84,11 @@ pub struct RecordArgs {
     /// Stop after this many seconds (default: until SIGINT/SIGTERM).
     #[arg(long, value_parser = parse_seconds)]
     pub seconds: Option<f64>,
+    /// Also stop when the run's learner finishes (exit 0), or once it has been gone this many
+    /// seconds without finishing (exit 1, so a restart policy brings the recorder back). An
+    /// existing --out file is never overwritten: the log goes to <stem>-<n>.mcap beside it.
+    #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
+    pub learner_timeout: Option<f64>,
 }
 
 /// `trgail log ...`
@@ -132,9 +137,13 @@ pub enum EnvCommand {
 pub struct RouterArgs {
     #[command(flatten)]
     pub zenoh: crate::transport::ZenohArgs,
-    /// Stop after this many seconds (default: run until killed).
+    /// Stop after this many seconds (default: run until killed, or SIGINT/SIGTERM).
     #[arg(long, value_parser = parse_seconds)]
     pub seconds: Option<f64>,
+    /// Stop once the learner of --run has finished its training and left, so `docker compose
+    /// up` returns when the run is over.
+    #[arg(long)]
+    pub until_run_ends: bool,
 }
 
 /// `trgail rescore`

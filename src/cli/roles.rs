@@ -20,8 +20,48 @@ pub struct RunDirArgs {
     /// Continue from a checkpoint directory with the same version numbering, optimizer and
     /// normalizer state: the learner's D/checkpoints/latest (`train` also resumes the
     /// discriminator from D/disc/latest beside it), or D/disc/latest for `discriminator`.
-    #[arg(long, value_name = "DIR")]
+    /// `auto`: that directory of the run directory if it holds a checkpoint, else start fresh
+    /// (what a restarted container wants).
+    #[arg(long, value_name = "DIR|auto")]
     pub resume: Option<PathBuf>,
+}
+
+impl RunDirArgs {
+    /// The checkpoint to resume from: `--resume DIR` as given; with `--resume auto`,
+    /// `run_dir/<kind>/latest` when it holds a complete checkpoint (its `meta.json` is
+    /// written last), else none.
+    pub fn resume_dir(&self, run_dir: &std::path::Path, kind: CheckpointKind) -> Option<PathBuf> {
+        let given = self.resume.as_ref()?;
+        if given.as_os_str() != "auto" {
+            return Some(given.clone());
+        }
+        let dir = run_dir.join(kind.subdir()).join("latest");
+        if dir.join(trgail_nets::checkpoint::META_FILE).is_file() {
+            tracing::info!("--resume auto: resuming from {}", dir.display());
+            Some(dir)
+        } else {
+            tracing::info!("--resume auto: no checkpoint in {}, starting fresh", dir.display());
+            None
+        }
+    }
+}
+
+/// Whose checkpoint `--resume auto` looks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CheckpointKind {
+    /// The learner's, `D/checkpoints/latest`.
+    Learner,
+    /// The discriminator's, `D/disc/latest`.
+    Discriminator,
+}
+
+impl CheckpointKind {
+    fn subdir(self) -> &'static str {
+        match self {
+            CheckpointKind::Learner => "checkpoints",
+            CheckpointKind::Discriminator => "disc",
+        }
+    }
 }
 
 /// How long a role waits for input before it stops.

@@ -38,9 +38,10 @@ pub fn stop_on_signals(stop: Arc<AtomicBool>) -> anyhow::Result<()> {
 pub fn run(args: &RecordArgs) -> anyhow::Result<()> {
     let stop = Arc::new(AtomicBool::new(false));
     stop_on_signals(stop.clone())?;
-    eprintln!("recording trgail/{}/** to {}", args.zenoh.run, args.out.display());
     let mut recorder = RecorderRole::start(&args.zenoh, &args.out, None)?;
+    eprintln!("recording trgail/{}/** to {}", args.zenoh.run, recorder.file().display());
     recorder.deadline = args.seconds.map(std::time::Duration::from_secs_f64);
+    recorder.learner_timeout = args.learner_timeout.map(std::time::Duration::from_secs_f64);
     let stats = recorder.run(stop)?;
     println!("{}", serde_json::to_string(&stats)?);
     Ok(())

@@ -2,7 +2,7 @@
 //! `discriminator`, `expert-stream`, `actor`: each builds its run config from the flags, a
 //! [`RunContext`] from that, and starts its roles from the context.
 
-use crate::cli::{ActorArgs, DiscriminatorArgs, ExpertStreamArgs, LearnerArgs, TrainArgs};
+use crate::cli::{ActorArgs, CheckpointKind, DiscriminatorArgs, ExpertStreamArgs, LearnerArgs, TrainArgs};
 use crate::config::TrainConfig;
 use crate::run::actor::ActorPlacement;
 use crate::run::embedded::train_embedded;
@@ -23,7 +23,8 @@ pub fn train(args: &TrainArgs) -> anyhow::Result<()> {
     let run_dir = args.dirs.run_dir.clone().unwrap_or_else(|| default_run_dir(&cfg));
     let ctx = RunContext::new(cfg, &run_dir, Timeouts::embedded())?;
     let stop = Arc::new(AtomicBool::new(false));
-    let summary = train_embedded(&ctx, args.dirs.resume.as_deref(), !args.no_progress, stop)?;
+    let resume = args.dirs.resume_dir(&run_dir, CheckpointKind::Learner);
+    let summary = train_embedded(&ctx, resume.as_deref(), !args.no_progress, stop)?;
     println!("{}", serde_json::to_string_pretty(&summary)?);
     eprintln!("run directory: {}", run_dir.display());
     Ok(())
@@ -47,7 +48,8 @@ pub fn learner(args: &LearnerArgs) -> anyhow::Result<()> {
     let cfg = args.settings.resolve()?;
     let run_dir = args.dirs.run_dir.clone().unwrap_or_else(|| default_run_dir(&cfg));
     let ctx = RunContext::new(cfg, &run_dir, Timeouts::from_secs(args.idle.idle_timeout, None))?;
-    let role = ctx.learner(&args.zenoh, args.dirs.resume.as_deref(), false)?;
+    let resume = args.dirs.resume_dir(&run_dir, CheckpointKind::Learner);
+    let role = ctx.learner(&args.zenoh, resume.as_deref(), false)?;
     run_alone(role, Arc::new(AtomicBool::new(false)))
 }
 
@@ -57,7 +59,8 @@ pub fn discriminator(args: &DiscriminatorArgs) -> anyhow::Result<()> {
     let run_dir = args.dirs.run_dir.clone().unwrap_or_else(|| default_run_dir(&cfg));
     let timeouts = Timeouts::from_secs(args.idle.idle_timeout, Some(args.learner_timeout.learner_timeout));
     let ctx = RunContext::new(cfg, &run_dir, timeouts)?;
-    let role = ctx.discriminator(&args.zenoh, args.dirs.resume.as_deref())?;
+    let resume = args.dirs.resume_dir(&run_dir, CheckpointKind::Discriminator);
+    let role = ctx.discriminator(&args.zenoh, resume.as_deref())?;
     run_alone(role, Arc::new(AtomicBool::new(false)))
 }
 

@@ -2,11 +2,15 @@
 
 use super::{Role, RunContext};
 use crate::transport::{actor_links, Bus, PolicyInbox, RolloutOutbox, ZenohArgs};
-use super::watch::watch_learner;
+use super::watch::{outcome, LearnerWatch};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Duration;
 use trgail_actor::{env_seed, Credits, RolloutWorker, WorkerConfig, WorkerStats};
+
+/// How long a standalone actor waits for a newer snapshot before it takes its last fragment
+/// as lost and sends another ([`WorkerConfig::credit_timeout`]).
+pub const CREDIT_TIMEOUT: Duration = Duration::from_secs(2);
 
 /// Where one actor stands in its run.
 #[derive(Debug, Clone, PartialEq)]
@@ -62,6 +66,8 @@ impl ActorRole {
             seed: env_seed(cfg.seed, 1000 + placement.index),
             backpressure: placement.backpressure,
             max_fragments: placement.max_fragments,
+            // Across processes a fragment can be lost (a router or learner restarting).
+            credit_timeout: ctx.timeouts.learner.map(|_| CREDIT_TIMEOUT),
         };
         let bus = Arc::new(Bus::open(zenoh, &placement.id)?);
         let (inbox, outbox) = actor_links(bus.clone())?;
@@ -79,10 +85,10 @@ impl ActorRole {
 impl Role for ActorRole {
     type Summary = WorkerStats;
 
-    /// Steps and publishes until `stop` is set, `max_fragments` are sent, or the learner has
-    /// been gone `learner_timeout` after being seen.
+    /// Steps and publishes until `stop` is set, `max_fragments` are sent, the learner
+    /// finishes, or (an error) the learner has been gone `learner_timeout` after being seen.
     fn run(mut self, stop: Arc<AtomicBool>) -> anyhow::Result<WorkerStats> {
-        let _watch = watch_learner(&self.bus, self.learner_timeout, stop.clone())?;
+        let watch = LearnerWatch::start(&self.bus, self.learner_timeout, stop.clone())?;
         let stats = self
             .worker
             .run(&mut self.inbox, &mut self.outbox, &stop)
@@ -92,6 +98,7 @@ impl Role for ActorRole {
         if let Ok(bus) = Arc::try_unwrap(self.bus) {
             bus.close();
         }
+        outcome(&watch, "actor")?;
         Ok(stats)
     }
 }

@@ -1,7 +1,7 @@
 //! The discriminator role: a [`DiscService`] wired to zenoh, with its checkpoints under
 //! `D/disc/`.
 
-use super::watch::watch_learner;
+use super::watch::{outcome, LearnerWatch};
 use super::{Role, RunContext};
 use crate::config::TrainConfig;
 use crate::transport::{Bus, DiscLink, ZenohArgs};
@@ -65,10 +65,12 @@ impl DiscRole {
 impl Role for DiscRole {
     type Summary = DiscSummary;
 
-    /// Trains until `stop` is set, input stops, or (with a learner timeout) the learner is
-    /// gone; writes the final checkpoint.
+    /// Trains until `stop` is set, input stops, or (with a learner timeout) the learner
+    /// finishes or, an error, is gone; writes the final checkpoint.
     fn run(mut self, stop: Arc<AtomicBool>) -> anyhow::Result<DiscSummary> {
-        let _watch = watch_learner(&self.bus, self.learner_timeout, stop.clone())?;
-        Ok(self.service.run(&mut self.link, &stop)?)
+        let watch = LearnerWatch::start(&self.bus, self.learner_timeout, stop.clone())?;
+        let summary = self.service.run(&mut self.link, &stop)?;
+        outcome(&watch, "discriminator")?;
+        Ok(summary)
     }
 }

@@ -1,7 +1,7 @@
 //! The expert-stream role: the run's demonstrations (its `demos` file, or the shipped ones)
 //! on the run's expert key, served to late joiners, until stopped.
 
-use super::watch::watch_learner;
+use super::watch::{outcome, LearnerWatch};
 use super::{Role, RunContext};
 use crate::transport::{Bus, ExpertServer, ZenohArgs};
 use serde::Serialize;
@@ -46,9 +46,10 @@ impl ExpertStream {
 impl Role for ExpertStream {
     type Summary = ExpertSummary;
 
-    /// Serves until `stop` is set (or, with a learner timeout, the learner is gone).
+    /// Serves until `stop` is set (or, with a learner timeout, the learner finishes or, an
+    /// error, is gone).
     fn run(self, stop: Arc<AtomicBool>) -> anyhow::Result<ExpertSummary> {
-        let _watch = watch_learner(&self.bus, self.learner_timeout, stop.clone())?;
+        let watch = LearnerWatch::start(&self.bus, self.learner_timeout, stop.clone())?;
         while !stop.load(Ordering::Relaxed) {
             std::thread::sleep(Duration::from_millis(50));
         }
@@ -57,6 +58,7 @@ impl Role for ExpertStream {
         if let Ok(bus) = Arc::try_unwrap(self.bus) {
             bus.close();
         }
+        outcome(&watch, "expert stream")?;
         Ok(summary)
     }
 }

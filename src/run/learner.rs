@@ -131,9 +131,13 @@ impl LearnerRole {
                 idle_timeout,
             },
         );
+        let mut service = service;
+        if resume.is_some() {
+            service.continue_numbering();
+        }
         let bus = Arc::new(Bus::open(zenoh, "learner")?);
         let actors = ActorWatch::new(&bus)?;
-        let monitor = Arc::new(Mutex::new(Monitor::new(&bus, run_dir, cfg.steps, progress)?));
+        let monitor = Arc::new(Mutex::new(Monitor::new(&bus, run_dir, cfg.steps, progress, resume.is_some())?));
         let hook_monitor = monitor.clone();
         let link = LearnerLink::new(
             bus.clone(),
@@ -162,6 +166,10 @@ impl Role for LearnerRole {
     /// final and best policies and writes the run's files. Returns summary.json's content.
     fn run(mut self, stop: Arc<AtomicBool>) -> anyhow::Result<serde_json::Value> {
         let summary = self.service.run(&mut self.link, &stop)?;
+        // The helpers stop now (the evaluation below needs none of them) and exit with success.
+        if let Ok(key) = self.bus.keys().status("learner") {
+            self.bus.put_json(&key, &super::watch::finished_status(summary.version, summary.env_steps));
+        }
         let monitor = self.monitor.lock().unwrap_or_else(PoisonError::into_inner);
         monitor.finish();
         let ckpt = self.run_dir.join("checkpoints");
@@ -204,6 +212,7 @@ impl Role for LearnerRole {
             "updates": summary.updates,
             "episodes": monitor.episodes,
             "stale_dropped": summary.stale_dropped,
+            "versions_skipped": summary.versions_skipped,
             "rejected": summary.rejected,
             "idle_stop": summary.idle_stop,
             "actors_seen": self.actors.seen(),

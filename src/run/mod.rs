@@ -17,6 +17,7 @@ pub mod embedded;
 pub mod evaluate;
 pub mod expert_stream;
 pub mod learner;
+mod metrics_csv;
 pub mod monitor;
 pub mod plot;
 pub mod recorder;
@@ -26,6 +27,7 @@ mod watch;
 
 pub use context::{RunContext, Timeouts};
 pub use role::{join_all, spawn, Role, Running};
+pub use watch::RunEnd;
 
 /// Default of `--idle-timeout`: a role with no input for this many seconds stops.
 pub const IDLE_TIMEOUT_S: f64 = 120.0;

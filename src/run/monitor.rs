@@ -2,9 +2,9 @@
 //! `metrics.csv` row and one learning-curve point per update out, a progress bar, and the
 //! best snapshot seen (by the mean score of the episodes since the last update).
 
+use super::metrics_csv::MetricsCsv;
 use super::plot::CurvePoint;
 use crate::transport::{Bus, Incoming};
-use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -14,11 +14,6 @@ use std::sync::{Arc, Mutex};
 use trgail_learner::UpdateReport;
 use trgail_proto::{DiscMetrics, EpisodeSummary, DISC_METRICS_ROLE};
 use zenoh::pubsub::Subscriber;
-
-const CSV_HEADER: &str = "version,env_steps,wall_s,env_steps_per_s,episodes,mean_score,mean_return,\
-policy_loss,value_loss,entropy,approx_kl,clipfrac,explained_variance,learning_rate,update_s,\
-lag_min,lag_mean,lag_max,stale_dropped,rejected,r_task,r_il,w_il,d_mean,success_rate,disc_version,bc_nll,bc_mse,\
-psi_clip_frac,d_loss,d_acc_agent,d_acc_expert,d_agent,d_expert,d_lr";
 
 /// The discriminator's latest report, as its subscriber callback leaves it.
 type LatestDisc = Arc<Mutex<Option<DiscMetrics>>>;
@@ -54,8 +49,8 @@ pub struct Monitor {
 
 impl Monitor {
     /// Subscribes to the run's episode summaries and discriminator reports and creates
-    /// `run_dir/metrics.csv`.
-    pub fn new(bus: &Bus, run_dir: &Path, total_steps: u64, progress: bool) -> anyhow::Result<Monitor> {
+    /// `run_dir/metrics.csv` (with `resumed`, appends to it and starts the curve from its rows).
+    pub fn new(bus: &Bus, run_dir: &Path, total_steps: u64, progress: bool, resumed: bool) -> anyhow::Result<Monitor> {
         let (sub, episodes_rx) = bus.subscribe::<EpisodeSummary>(&bus.keys().episodes_all())?;
         let disc = LatestDisc::default();
         let latest = disc.clone();
@@ -65,9 +60,7 @@ impl Monitor {
                 Err(e) => tracing::debug!("discriminator report on {key} not understood: {e}"),
             }
         })?;
-        let path = run_dir.join("metrics.csv");
-        let mut csv = BufWriter::new(File::create(&path).with_context(|| format!("create {}", path.display()))?);
-        writeln!(csv, "{CSV_HEADER}")?;
+        let MetricsCsv { writer: csv, earlier } = MetricsCsv::open(&run_dir.join("metrics.csv"), resumed)?;
         let bar = progress.then(|| {
             let bar = ProgressBar::new(total_steps);
             bar.set_style(
@@ -83,7 +76,7 @@ impl Monitor {
             _disc_sub: disc_sub,
             csv,
             bar,
-            points: Vec::new(),
+            points: earlier,
             best: None,
             episodes: 0,
         })

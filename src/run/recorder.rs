@@ -7,7 +7,9 @@
 //! stream appears (its liveliness token), the recorder also asks its queryable for every batch
 //! and records those it has not seen.
 
+use super::watch::{outcome, LearnerWatch};
 use super::Role;
+use anyhow::Context;
 use crate::config::TrainConfig;
 use crate::record::LogWriter;
 use crate::transport::{Bus, ZenohArgs};
@@ -66,12 +68,37 @@ pub struct RecorderRole {
     file: PathBuf,
     /// Stop by itself after this long (`trgail record --seconds`).
     pub deadline: Option<Duration>,
+    /// Stop when the run's learner finishes, or (an error) has been gone this long
+    /// (`trgail record --learner-timeout`); `None`: record until stopped.
+    pub learner_timeout: Option<Duration>,
+}
+
+/// `out`, or if that file exists (a recorder restarted into its run directory), the first
+/// free `<stem>-<n>.<ext>` beside it: a log is never overwritten.
+pub fn fresh_log_path(out: &Path) -> PathBuf {
+    if !out.exists() {
+        return out.to_path_buf();
+    }
+    let stem = out.file_stem().map_or_else(|| "log".into(), |s| s.to_string_lossy().into_owned());
+    let ext = out.extension().map_or_else(|| "mcap".into(), |s| s.to_string_lossy().into_owned());
+    (1u32..)
+        .map(|n| out.with_file_name(format!("{stem}-{n}.{ext}")))
+        .find(|p| !p.exists())
+        .expect("some name is free")
 }
 
 impl RecorderRole {
-    /// Creates `out` and subscribes to the run's whole key space. With `cfg`, the run's
-    /// settings go into the file's metadata.
+    /// Creates `out` (or, if it exists, [`fresh_log_path`] of it) and subscribes to the
+    /// run's whole key space. With `cfg`, the run's settings go into the file's metadata.
     pub fn start(zenoh: &ZenohArgs, out: &Path, cfg: Option<&TrainConfig>) -> anyhow::Result<RecorderRole> {
+        if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        }
+        let chosen = fresh_log_path(out);
+        if chosen != out {
+            tracing::info!("{} exists: recording to {} instead", out.display(), chosen.display());
+        }
+        let out = &chosen;
         let mut writer = LogWriter::create(out)?;
         if let Some(cfg) = cfg {
             writer.write_run_metadata(cfg)?;
@@ -84,7 +111,23 @@ impl RecorderRole {
             let _ = tx.send((key.to_string(), bytes, now_ns()));
         })?;
         let experts = bus.watch_alive("expert")?;
-        Ok(RecorderRole { writer, bus, sub, rx, experts, file: out.to_path_buf(), deadline: None })
+        Ok(RecorderRole {
+            writer,
+            bus,
+            sub,
+            rx,
+            experts,
+            file: out.to_path_buf(),
+            deadline: None,
+            learner_timeout: None,
+        })
+    }
+}
+
+impl RecorderRole {
+    /// The file being written.
+    pub fn file(&self) -> &Path {
+        &self.file
     }
 }
 
@@ -96,6 +139,7 @@ impl Role for RecorderRole {
     fn run(mut self, stop: Arc<AtomicBool>) -> anyhow::Result<RecordStats> {
         let start = Instant::now();
         let deadline = self.deadline.map(|d| start + d);
+        let watch = LearnerWatch::start(&self.bus, self.learner_timeout, stop.clone())?;
         let mut last_flush = Instant::now();
         let mut dirty = false;
         let mut result = Ok(());
@@ -140,6 +184,10 @@ impl Role for RecorderRole {
                 last_flush = Instant::now();
             }
         }
+        if watch.is_some() && stop.load(Ordering::Relaxed) {
+            // The learner's last messages and the actors' last episodes may still be in flight.
+            std::thread::sleep(Duration::from_millis(300));
+        }
         drop(self.sub);
         // What already arrived is written too.
         while let Ok((key, bytes, t)) = self.rx.try_recv() {
@@ -150,6 +198,7 @@ impl Role for RecorderRole {
         self.bus.close();
         let w = self.writer.finish()?;
         result?;
+        outcome(&watch, "recorder")?;
         let file = self.file.file_name().map_or_else(|| self.file.display().to_string(), |f| f.to_string_lossy().into_owned());
         Ok(RecordStats {
             file,

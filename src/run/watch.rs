@@ -1,44 +1,146 @@
-//! [`watch_learner`]: how the helper roles (actors, discriminator, expert stream) notice that
-//! the learner they served is gone (its liveliness token), and stop.
+//! [`LearnerWatch`]: how the helper roles (actors, discriminator, expert stream, recorder)
+//! learn that the run is over. The learner publishes `{"state": "finished"}` on
+//! `trgail/<run>/status/learner` when its training ends: the helpers stop at once and succeed.
+//! A learner that vanishes without it (its liveliness token gone for the timeout) has crashed
+//! or been cut off: the helpers stop with an error, so a restart policy (docker's
+//! `on-failure`) brings them back to wait for the restarted learner.
 
 use crate::transport::Bus;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::collections::BTreeSet;
+use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-/// With a `timeout`, sets `stop` once the learner, having been alive, is gone that long (keep
-/// the returned subscription as long as the watch should last); without, watches nothing.
-pub fn watch_learner(
-    bus: &Bus,
-    timeout: Option<Duration>,
-    stop: Arc<AtomicBool>,
-) -> anyhow::Result<Option<zenoh::pubsub::Subscriber<()>>> {
-    let Some(timeout) = timeout else { return Ok(None) };
-    let (sub, rx) = bus.watch_alive("learner")?;
-    std::thread::Builder::new().name("learner-watch".into()).spawn(move || {
-        let mut alive = 0i64;
-        let mut gone_since: Option<Instant> = None;
-        while !stop.load(Ordering::Relaxed) {
-            match rx.recv_timeout(Duration::from_millis(100)) {
-                Ok((_, true)) => {
-                    alive += 1;
-                    gone_since = None;
-                }
-                Ok((_, false)) => {
-                    alive -= 1;
-                    if alive <= 0 {
-                        gone_since = Some(Instant::now());
-                    }
-                }
-                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
-                Err(_) => return,
-            }
-            if gone_since.is_some_and(|t| t.elapsed() > timeout) {
-                tracing::info!("the learner is gone: stopping");
-                stop.store(true, Ordering::Relaxed);
-            }
-        }
-    })?;
-    Ok(Some(sub))
+/// The learner's status message once its training has ended.
+pub fn finished_status(version: u64, env_steps: u64) -> serde_json::Value {
+    serde_json::json!({ "state": FINISHED, "version": version, "env_steps": env_steps })
 }
 
+/// The `state` of [`finished_status`].
+const FINISHED: &str = "finished";
+
+/// What the watch has seen of the learner.
+const RUNNING: u8 = 0;
+const DONE: u8 = 1;
+const GONE: u8 = 2;
+
+/// A watch on the run's learner; dropping it ends the watch.
+pub struct LearnerWatch {
+    _alive: zenoh::pubsub::Subscriber<()>,
+    _status: zenoh::pubsub::Subscriber<()>,
+    state: Arc<AtomicU8>,
+    timeout: Duration,
+}
+
+impl LearnerWatch {
+    /// With a `timeout`, watches the learner: sets `stop` when it reports its training
+    /// finished, or once, having been alive, it has been gone that long. Without, watches
+    /// nothing (an in-process run stops its roles itself).
+    pub fn start(bus: &Bus, timeout: Option<Duration>, stop: Arc<AtomicBool>) -> anyhow::Result<Option<LearnerWatch>> {
+        let Some(timeout) = timeout else { return Ok(None) };
+        let state = Arc::new(AtomicU8::new(RUNNING));
+        let (done, done_stop) = (state.clone(), stop.clone());
+        let status = bus.subscribe_raw(&bus.keys().status("learner")?, move |_, bytes, _| {
+            let v: serde_json::Value = serde_json::from_slice(&bytes).unwrap_or_default();
+            if v["state"] == FINISHED {
+                tracing::info!("the learner finished the run: stopping");
+                done.store(DONE, Ordering::SeqCst);
+                done_stop.store(true, Ordering::SeqCst);
+            }
+        })?;
+        let (alive, rx) = bus.watch_alive("learner")?;
+        let gone = state.clone();
+        std::thread::Builder::new().name("learner-watch".into()).spawn(move || {
+            // Distinct live ids, not events: a reconnect may announce a token twice.
+            let mut live = BTreeSet::new();
+            let mut gone_since: Option<Instant> = None;
+            while !stop.load(Ordering::Relaxed) {
+                match rx.recv_timeout(Duration::from_millis(100)) {
+                    Ok((id, true)) => {
+                        live.insert(id);
+                        gone_since = None;
+                    }
+                    Ok((id, false)) => {
+                        live.remove(&id);
+                        if live.is_empty() {
+                            gone_since = Some(Instant::now());
+                        }
+                    }
+                    Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
+                    Err(_) => return,
+                }
+                if gone_since.is_some_and(|t| t.elapsed() > timeout) && gone.load(Ordering::SeqCst) == RUNNING {
+                    tracing::warn!("the learner has been gone {timeout:?} without finishing the run: stopping");
+                    gone.store(GONE, Ordering::SeqCst);
+                    stop.store(true, Ordering::SeqCst);
+                }
+            }
+        })?;
+        Ok(Some(LearnerWatch { _alive: alive, _status: status, state, timeout }))
+    }
+
+    /// `Err` when the learner went away without finishing the run (the role should exit
+    /// with failure); `Ok` otherwise.
+    pub fn outcome(&self, role: &str) -> anyhow::Result<()> {
+        if self.state.load(Ordering::SeqCst) == GONE {
+            anyhow::bail!(
+                "the learner has been gone {:?} without finishing the run: the {role} exits with failure, \
+                 so a restart policy brings it back to wait for the restarted learner",
+                self.timeout
+            );
+        }
+        Ok(())
+    }
+}
+
+/// [`LearnerWatch::outcome`] of an optional watch.
+pub fn outcome(watch: &Option<LearnerWatch>, role: &str) -> anyhow::Result<()> {
+    watch.as_ref().map_or(Ok(()), |w| w.outcome(role))
+}
+
+/// Whether a run is over as infrastructure sees it (`trgail router --until-run-ends`): its
+/// learner reported the training finished and then left (its process ended), or left
+/// [`RUN_END_GRACE`] after reporting it.
+pub struct RunEnd {
+    _alive: zenoh::pubsub::Subscriber<()>,
+    _status: zenoh::pubsub::Subscriber<()>,
+    finished_at: Arc<std::sync::Mutex<Option<Instant>>>,
+    live: Arc<std::sync::Mutex<BTreeSet<String>>>,
+}
+
+/// How long [`RunEnd`] waits for a finished learner to leave (its final evaluation).
+pub const RUN_END_GRACE: Duration = Duration::from_secs(120);
+
+impl RunEnd {
+    /// Watches the learner of `bus`'s run.
+    pub fn watch(bus: &Bus) -> anyhow::Result<RunEnd> {
+        let finished_at = Arc::new(std::sync::Mutex::new(None));
+        let at = finished_at.clone();
+        let status = bus.subscribe_raw(&bus.keys().status("learner")?, move |_, bytes, _| {
+            let v: serde_json::Value = serde_json::from_slice(&bytes).unwrap_or_default();
+            if v["state"] == FINISHED {
+                at.lock().unwrap_or_else(|e| e.into_inner()).get_or_insert_with(Instant::now);
+            }
+        })?;
+        let live = Arc::new(std::sync::Mutex::new(BTreeSet::new()));
+        let (alive, rx) = bus.watch_alive("learner")?;
+        let set = live.clone();
+        std::thread::Builder::new().name("run-end".into()).spawn(move || {
+            for (id, up) in rx {
+                let mut s = set.lock().unwrap_or_else(|e| e.into_inner());
+                if up {
+                    s.insert(id);
+                } else {
+                    s.remove(&id);
+                }
+            }
+        })?;
+        Ok(RunEnd { _alive: alive, _status: status, finished_at, live })
+    }
+
+    /// Whether the run is over.
+    pub fn over(&self) -> bool {
+        let finished = *self.finished_at.lock().unwrap_or_else(|e| e.into_inner());
+        finished.is_some_and(|t| self.live.lock().unwrap_or_else(|e| e.into_inner()).is_empty() || t.elapsed() > RUN_END_GRACE)
+    }
+}

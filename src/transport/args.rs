@@ -20,9 +20,15 @@ pub struct ZenohArgs {
     /// A zenoh JSON5 configuration file; --listen/--connect still override its endpoints.
     #[arg(long = "zenoh-config", value_name = "FILE")]
     pub zenoh_config: Option<PathBuf>,
-    /// zenoh mode: peer (default), client (through a router) or router.
-    #[arg(long = "zenoh-mode", value_name = "MODE", default_value = "peer")]
-    pub mode: String,
+    /// zenoh mode: peer, client (through a router) or router [default: the --zenoh-config
+    /// file's mode, else peer].
+    #[arg(long = "zenoh-mode", value_name = "MODE")]
+    pub mode: Option<String>,
+    /// In client mode, how long opening the session retries the --connect endpoints before it
+    /// fails (a router that starts later is waited for) [default: the --zenoh-config file's
+    /// `connect/timeout_ms`, else 60].
+    #[arg(long, value_name = "SECONDS", value_parser = crate::cli::parse_seconds)]
+    pub connect_timeout: Option<f64>,
     /// Run id: every key of this run lives under trgail/<run>/.
     #[arg(long = "run", value_name = "ID", default_value = "default")]
     pub run: String,
@@ -35,7 +41,8 @@ impl ZenohArgs {
             listen: listen.map(|p| vec![format!("tcp/127.0.0.1:{p}")]).unwrap_or_default(),
             connect: connect.map(|p| vec![format!("tcp/127.0.0.1:{p}")]).unwrap_or_default(),
             zenoh_config: None,
-            mode: "peer".into(),
+            mode: None,
+            connect_timeout: None,
             run: run.into(),
         }
     }
@@ -52,14 +59,34 @@ impl ZenohArgs {
             }
             None => zenoh::Config::default(),
         };
-        if !matches!(self.mode.as_str(), "peer" | "client" | "router") {
-            bail!("--zenoh-mode must be peer, client or router, not {:?}", self.mode);
-        }
         let set = |c: &mut zenoh::Config, key: &str, value: String| {
             c.insert_json5(key, &value)
                 .map_err(|e| anyhow::anyhow!("zenoh config {key} = {value}: {e}"))
         };
-        set(&mut c, "mode", format!("{:?}", self.mode))?;
+        let mode = match &self.mode {
+            Some(m) if !matches!(m.as_str(), "peer" | "client" | "router") => {
+                bail!("--zenoh-mode must be peer, client or router, not {m:?}")
+            }
+            Some(m) => {
+                set(&mut c, "mode", format!("{m:?}"))?;
+                m.clone()
+            }
+            None if self.zenoh_config.is_some() => c.get_json("mode").ok().map_or_else(
+                || "peer".to_string(),
+                |m| m.trim_matches('"').to_string(),
+            ),
+            None => {
+                set(&mut c, "mode", "\"peer\"".into())?;
+                "peer".to_string()
+            }
+        };
+        let client = mode == "client";
+        let timeout = self.connect_timeout.or((self.zenoh_config.is_none() && client).then_some(DEFAULT_CONNECT_TIMEOUT_S));
+        if let Some(secs) = timeout.filter(|_| client) {
+            // Retry the router until the timeout instead of failing at once when it is not up.
+            set(&mut c, "connect/timeout_ms", format!("{}", (secs * 1000.0).round() as i64))?;
+            set(&mut c, "connect/exit_on_failure", "true".into())?;
+        }
         if self.zenoh_config.is_none() {
             set(&mut c, "scouting/multicast/enabled", "false".into())?;
             // Return from `open` once the configured endpoints are connected instead of waiting
@@ -79,7 +106,7 @@ impl ZenohArgs {
         };
         if !self.listen.is_empty() {
             set(&mut c, "listen/endpoints", endpoints(&self.listen)?)?;
-        } else if self.zenoh_config.is_none() && self.mode != "client" {
+        } else if self.zenoh_config.is_none() && !client {
             // A peer listens on all interfaces by default: keep it on loopback.
             set(&mut c, "listen/endpoints", r#"["tcp/127.0.0.1:0"]"#.into())?;
         }
@@ -89,6 +116,9 @@ impl ZenohArgs {
         Ok(c)
     }
 }
+
+/// Default of `--connect-timeout`: a client waits this long for its router at start-up.
+pub const DEFAULT_CONNECT_TIMEOUT_S: f64 = 60.0;
 
 /// A free TCP port on 127.0.0.1 (for in-process runs that need a known endpoint).
 pub fn free_port() -> anyhow::Result<u16> {
