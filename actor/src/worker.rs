@@ -19,6 +19,10 @@ use trgail_proto::{EpisodeSummary, Header, PolicySnapshot, RolloutFragment, Send
 pub trait PolicySource {
     /// The newest snapshot that arrived since the last call, if any (non-blocking).
     fn poll(&mut self) -> Option<PolicySnapshot>;
+
+    /// Asks the publisher for its current snapshot again (the next polls hand it out if it
+    /// is newer): after a credit timeout, snapshots may have been lost while a link was down.
+    fn refresh(&mut self) {}
 }
 
 /// Where the worker's output goes.
@@ -183,6 +187,7 @@ impl RolloutWorker {
                                 );
                             }
                             self.stats.credit_timeouts += 1;
+                            source.refresh();
                         }
                     }
                 }

@@ -138,6 +138,8 @@ pub struct ServiceSummary {
     pub rejected: BTreeMap<String, u64>,
     /// Stale fragments dropped.
     pub stale_dropped: u64,
+    /// Fragments used in updates, per actor (the sender in their headers).
+    pub fragments_by_actor: BTreeMap<String, u64>,
     /// Versions skipped to number the policy above snapshots an earlier incarnation of this
     /// learner had published (see [`LearnerService`]); 0 unless resumed from an older
     /// checkpoint while actors held newer snapshots.
@@ -167,6 +169,7 @@ pub struct LearnerService {
     rejected: BTreeMap<String, u64>,
     stale: u64,
     versions_skipped: u64,
+    used: BTreeMap<String, u64>,
     /// The version was advanced and the policy must be published again.
     republish: bool,
 }
@@ -190,6 +193,7 @@ impl LearnerService {
             rejected: BTreeMap::new(),
             stale: 0,
             versions_skipped: 0,
+            used: BTreeMap::new(),
             republish: false,
         }
     }
@@ -230,6 +234,7 @@ impl LearnerService {
             rejected: self.rejected.clone(),
             stale_dropped: self.stale,
             versions_skipped: self.versions_skipped,
+            fragments_by_actor: self.used.clone(),
             idle_stop: st.idle_stop,
         })
     }
@@ -465,6 +470,9 @@ impl LearnerService {
             max: lags.iter().copied().max().unwrap_or(0),
         };
         let n: usize = batch.iter().map(|f| f.transitions()).sum();
+        for f in batch {
+            *self.used.entry(f.header.sender.clone()).or_insert(0) += 1;
+        }
         let progress = ((self.ppo.env_steps() + n as u64) as f64 / self.cfg.total_steps.max(1) as f64).min(1.0);
         let (rewards, stats) = self.composer.rewards(batch, progress)?;
         self.ppo.add_env_steps(n as u64);

@@ -36,8 +36,10 @@ pub fn default_run_dir(cfg: &TrainConfig) -> PathBuf {
     PathBuf::from("runs").join(format!("{}-{}-{t}", cfg.task, cfg.algo.name().replace('+', "-")))
 }
 
-/// Runs one role to its end and prints its summary as JSON.
+/// Runs one role to its end (SIGINT or SIGTERM ends it early, cleanly: a learner still
+/// evaluates and writes its run) and prints its summary as JSON.
 fn run_alone<R: Role>(role: R, stop: Arc<AtomicBool>) -> anyhow::Result<()> {
+    super::record::stop_on_signals(stop.clone())?;
     let summary = role.run(stop)?;
     println!("{}", serde_json::to_string_pretty(&summary)?);
     Ok(())

@@ -216,6 +216,7 @@ impl Role for LearnerRole {
             "rejected": summary.rejected,
             "idle_stop": summary.idle_stop,
             "actors_seen": self.actors.seen(),
+            "fragments_by_actor": summary.fragments_by_actor,
         });
         std::fs::write(self.run_dir.join("summary.json"), serde_json::to_string_pretty(&out)?)
             .with_context(|| format!("write {}/summary.json", self.run_dir.display()))?;

@@ -45,13 +45,15 @@ pub struct SnapshotInbox<M> {
     fetch: FetchPolicy,
     newest: Option<u64>,
     last_fetch: Option<Instant>,
+    /// Ask the queryable at the next poll even though a snapshot is held.
+    refetch: bool,
 }
 
 impl<M: Message + Versioned + Send + 'static> SnapshotInbox<M> {
     /// Subscribes to `key`.
     pub fn new(bus: Arc<Bus>, key: String, fetch: FetchPolicy) -> anyhow::Result<SnapshotInbox<M>> {
         let (sub, rx) = bus.subscribe::<M>(&key)?;
-        Ok(SnapshotInbox { bus, key, rx, _sub: sub, fetch, newest: None, last_fetch: None })
+        Ok(SnapshotInbox { bus, key, rx, _sub: sub, fetch, newest: None, last_fetch: None, refetch: false })
     }
 
     fn accept(&mut self, snap: M) -> Option<M> {
@@ -60,6 +62,12 @@ impl<M: Message + Versioned + Send + 'static> SnapshotInbox<M> {
         }
         self.newest = Some(snap.version());
         Some(snap)
+    }
+
+    /// Makes the next [`Self::poll`] ask the queryable even though a snapshot is held (one
+    /// published while this subscriber's link was down never arrives otherwise).
+    pub fn refresh(&mut self) {
+        self.refetch = true;
     }
 
     /// The newest snapshot that arrived since the last call and is newer than every earlier
@@ -72,7 +80,8 @@ impl<M: Message + Versioned + Send + 'static> SnapshotInbox<M> {
                 Incoming::Rejected { key, error } => tracing::warn!("bad {} on {key}: {error}", M::NAME),
             }
         }
-        if best.is_none() && self.newest.is_none() && self.last_fetch.is_none_or(|t| t.elapsed() > self.fetch.every) {
+        let due = self.last_fetch.is_none_or(|t| t.elapsed() > self.fetch.every);
+        if due && best.is_none() && (self.newest.is_none() || std::mem::take(&mut self.refetch)) {
             self.last_fetch = Some(Instant::now());
             match self.bus.fetch_latest::<M>(&self.key, self.fetch.timeout) {
                 Some(Ok(s)) => best = self.accept(s),

@@ -45,6 +45,10 @@ impl PolicySource for PolicyInbox {
     fn poll(&mut self) -> Option<PolicySnapshot> {
         self.0.poll()
     }
+
+    fn refresh(&mut self) {
+        self.0.refresh();
+    }
 }
 
 impl RolloutSink for RolloutOutbox {
