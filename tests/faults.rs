@@ -273,3 +273,33 @@ fn every_role_is_killed_once_and_the_run_finishes() {
     assert_eq!(second["truncated"], false, "{second}");
     assert!(second["messages"].as_u64().unwrap() > 0, "{second}");
 }
+
+/// A learner that vanishes without finishing (killed, not restarted): the helpers stop with
+/// a failure exit after their learner timeout, so a restart policy (`on-failure`) brings them
+/// back to wait for the next learner; a learner that finishes makes them exit 0 (above).
+#[test]
+fn helpers_exit_with_failure_when_the_learner_vanishes() {
+    let dir = common::temp_dir("faults-vanish");
+    let mut run = Run::new(&dir);
+    run.router();
+    let d = dir.display().to_string();
+    run.role("learner", "learner", &["--algo", "ppo", "--steps", "50000000", "--run-dir", &d]);
+    run.role("expert", "expert-stream", &["--learner-timeout", "2"]);
+    run.role("a0", "actor", &["--id", "a0", "--learner-timeout", "2"]);
+    run.wait(Duration::from_secs(60), "a first update", |r| r.version() >= 1);
+    run.kill("learner");
+    let t = Instant::now();
+    for name in ["a0", "expert"] {
+        let mut c = run.procs.remove(name).unwrap();
+        let status = loop {
+            if let Some(s) = c.try_wait().unwrap() {
+                break s;
+            }
+            assert!(t.elapsed() < Duration::from_secs(30), "{name} still running 30 s after the learner died");
+            std::thread::sleep(Duration::from_millis(50));
+        };
+        assert!(!status.success(), "{name} exited 0 although the learner never finished:\n{}", run.log(name));
+        assert!(run.log(name).contains("without finishing the run"), "{}", run.log(name));
+    }
+    eprintln!("helpers exited with failure {:.1} s after the learner was killed", t.elapsed().as_secs_f64());
+}

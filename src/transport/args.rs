@@ -125,3 +125,37 @@ pub fn free_port() -> anyhow::Result<u16> {
     let l = std::net::TcpListener::bind("127.0.0.1:0").context("find a free port on 127.0.0.1")?;
     Ok(l.local_addr()?.port())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn get(c: &zenoh::Config, key: &str) -> String {
+        c.get_json(key).unwrap().trim_matches('"').to_string()
+    }
+
+    #[test]
+    fn the_config_files_mode_holds_unless_a_flag_says_otherwise() {
+        let file = std::env::temp_dir().join(format!("trgail-zenoh-mode-{}.json5", std::process::id()));
+        std::fs::write(&file, r#"{ mode: "client", connect: { endpoints: ["tcp/127.0.0.1:7447"] } }"#).unwrap();
+        let args = ZenohArgs { zenoh_config: Some(file.clone()), ..ZenohArgs::loopback("r", None, None) };
+        assert_eq!(get(&args.config().unwrap(), "mode"), "client");
+        let args = ZenohArgs { mode: Some("peer".into()), ..args };
+        assert_eq!(get(&args.config().unwrap(), "mode"), "peer");
+        // No file, no flag: a peer.
+        assert_eq!(get(&ZenohArgs::loopback("r", None, None).config().unwrap(), "mode"), "peer");
+        let bad = ZenohArgs { mode: Some("leader".into()), ..ZenohArgs::loopback("r", None, None) };
+        assert!(bad.config().unwrap_err().to_string().contains("peer, client or router"));
+        std::fs::remove_file(file).unwrap();
+    }
+
+    #[test]
+    fn a_client_waits_for_its_router() {
+        let client = ZenohArgs { mode: Some("client".into()), ..ZenohArgs::loopback("r", None, Some(7447)) };
+        let c = client.config().unwrap();
+        assert_eq!(get(&c, "connect/timeout_ms"), "60000");
+        assert_eq!(get(&c, "connect/exit_on_failure"), "true");
+        let quick = ZenohArgs { connect_timeout: Some(1.5), ..client };
+        assert_eq!(get(&quick.config().unwrap(), "connect/timeout_ms"), "1500");
+    }
+}
