@@ -2,7 +2,9 @@
 # Installs what trgail needs on Debian 12 (idempotent; skips what is present).
 #   bash deploy/setup.sh        build/run dependencies: a C compiler, libmujoco-dev 2.2.2
 #   bash deploy/setup.sh test   the same, plus Gymnasium's pusher.xml (from the gymnasium
-#                               wheel on PyPI) for the model-compatibility test
+#                               wheel on PyPI) for the model-compatibility test, iproute2 and
+#                               debootstrap for the multi-host and compose tests (those also
+#                               need a running Docker Engine with compose, checked here)
 set -euo pipefail
 mode="${1:-run}"
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -14,6 +16,9 @@ missing=()
 command -v cc >/dev/null 2>&1 || missing+=(build-essential)
 if [ "$mode" = test ] && ! command -v ip >/dev/null 2>&1; then
   missing+=(iproute2)  # network namespaces for the multi-host test
+fi
+if [ "$mode" = test ] && ! command -v debootstrap >/dev/null 2>&1; then
+  missing+=(debootstrap)  # the compose test's base image (deploy/images.sh)
 fi
 if [ "$mode" = test ] && ! python3 -m pip --version >/dev/null 2>&1; then
   missing+=(python3-pip)
@@ -45,5 +50,13 @@ open(sys.argv[2] + "/pusher.xml", "wb").write(data)
 print("setup: Gymnasium pusher.xml from", wheel.rsplit("/", 1)[-1], file=sys.stderr)
 PY
     rm -rf "$tmp"
+  fi
+fi
+
+if [ "$mode" = test ]; then
+  if ! docker info >/dev/null 2>&1; then
+    echo "setup: warning: no Docker Engine answers (docker info): tests/compose.rs will fail" >&2
+  elif ! command -v docker-compose >/dev/null 2>&1 && ! docker compose version >/dev/null 2>&1; then
+    echo "setup: warning: neither docker-compose nor docker compose found: tests/compose.rs will fail" >&2
   fi
 fi
