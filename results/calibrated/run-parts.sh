@@ -13,5 +13,7 @@ case $part in
   2|all) run --tasks thrower --trajectories 5,10 --algos trgail --seeds 2 ;;&
   3|all) run --tasks striker --trajectories 10 --algos trgail --seeds 2 ;;&
   4|all) run --tasks thrower --trajectories 15 --algos trgail:paper-weighting --seeds 2 ;;&
+  5|all) run --tasks thrower --trajectories 15 --algos ppo --seeds 2 ;;&
+  6|all) run --tasks thrower --trajectories 15 --algos trgail:adaptive --seeds 2 ;;&
   *) ;;
 esac

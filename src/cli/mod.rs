@@ -365,11 +365,4 @@ pub(crate) fn parse_task(s: &str) -> Result<Task, String> {
     s.parse::<Task>().map_err(|e| e.to_string())
 }
 
-pub(crate) fn parse_seconds(s: &str) -> Result<f64, String> {
-    let v: f64 = s.parse().map_err(|_| format!("{s:?} is not a number of seconds"))?;
-    if v.is_finite() && (0.05..=3600.0).contains(&v) {
-        Ok(v)
-    } else {
-        Err(format!("{s} is out of range: use 0.05 to 3600 seconds"))
-    }
-}
+pub(crate) use crate::transport::parse_seconds;

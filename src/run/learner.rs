@@ -12,7 +12,7 @@ use anyhow::Context;
 use serde_json::json;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex, PoisonError};
 use trgail_actor::{TaskModel, ACT_DIM, OBS_DIM};
 use trgail_learner::{BcPlan, LearnerService, Ppo, ServiceConfig};
@@ -61,6 +61,8 @@ pub struct LearnerRole {
 struct ActorWatch {
     _sub: zenoh::pubsub::Subscriber<()>,
     seen: Arc<Mutex<std::collections::BTreeSet<String>>>,
+    /// Set once training ended: actors leaving then are expected, not a warning.
+    ended: Arc<AtomicBool>,
 }
 
 impl ActorWatch {
@@ -68,18 +70,22 @@ impl ActorWatch {
         let (sub, rx) = bus.watch_alive("actor")?;
         let seen = Arc::new(Mutex::new(std::collections::BTreeSet::new()));
         let set = seen.clone();
+        let ended = Arc::new(AtomicBool::new(false));
+        let over = ended.clone();
         std::thread::Builder::new().name("actor-watch".into()).spawn(move || {
             // Ends when the subscription (and with it the sender) is dropped.
             for (id, alive) in rx {
                 if alive {
                     set.lock().unwrap_or_else(PoisonError::into_inner).insert(id.clone());
                     tracing::info!(actor = %id, "actor joined");
+                } else if over.load(Ordering::Relaxed) {
+                    tracing::info!(actor = %id, "actor left (the run is over)");
                 } else {
                     tracing::warn!(actor = %id, "actor left (liveliness lost); training goes on with the others");
                 }
             }
         })?;
-        Ok(ActorWatch { _sub: sub, seen })
+        Ok(ActorWatch { _sub: sub, seen, ended })
     }
 
     fn seen(&self) -> Vec<String> {
@@ -104,6 +110,14 @@ impl LearnerRole {
             Some(dir) => {
                 let (ppo, _) = Ppo::load_checkpoint(dir).with_context(|| format!("cannot resume from {}", dir.display()))?;
                 tracing::info!(version = ppo.version(), env_steps = ppo.env_steps(), "resumed from {}", dir.display());
+                if ppo.env_steps() >= cfg.steps {
+                    tracing::warn!(
+                        "the checkpoint already holds {} of the {} steps: the run is complete and only its \
+                         evaluation runs again (for a new run, use another --run-dir, or raise --steps to go on)",
+                        ppo.env_steps(),
+                        cfg.steps
+                    );
+                }
                 ppo
             }
             None => {
@@ -166,6 +180,7 @@ impl Role for LearnerRole {
     /// final and best policies and writes the run's files. Returns summary.json's content.
     fn run(mut self, stop: Arc<AtomicBool>) -> anyhow::Result<serde_json::Value> {
         let summary = self.service.run(&mut self.link, &stop)?;
+        self.actors.ended.store(true, Ordering::Relaxed);
         // The helpers stop now (the evaluation below needs none of them) and exit with success.
         if let Ok(key) = self.bus.keys().status("learner") {
             self.bus.put_json(&key, &super::watch::finished_status(summary.version, summary.env_steps));

@@ -27,7 +27,7 @@ pub struct ZenohArgs {
     /// In client mode, how long opening the session retries the --connect endpoints before it
     /// fails (a router that starts later is waited for) [default: the --zenoh-config file's
     /// `connect/timeout_ms`, else 60].
-    #[arg(long, value_name = "SECONDS", value_parser = crate::cli::parse_seconds)]
+    #[arg(long, value_name = "SECONDS", value_parser = parse_seconds)]
     pub connect_timeout: Option<f64>,
     /// Run id: every key of this run lives under trgail/<run>/.
     #[arg(long = "run", value_name = "ID", default_value = "default")]
@@ -114,6 +114,16 @@ impl ZenohArgs {
             set(&mut c, "connect/endpoints", endpoints(&self.connect)?)?;
         }
         Ok(c)
+    }
+}
+
+/// A command line's seconds: a number from 0.05 to 3600.
+pub fn parse_seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("{s:?} is not a number of seconds"))?;
+    if v.is_finite() && (0.05..=3600.0).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{s} is out of range: use 0.05 to 3600 seconds"))
     }
 }
 

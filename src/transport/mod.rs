@@ -13,7 +13,7 @@ mod expert_server;
 mod inbox;
 mod roles;
 
-pub use args::{free_port, ZenohArgs};
+pub use args::{free_port, parse_seconds, ZenohArgs};
 pub use bus::{AliveEvents, Bus, Incoming, LatestPublisher, LatestSlot, SharedSet};
 pub use disc_link::DiscLink;
 pub use expert_server::ExpertServer;
