@@ -12,6 +12,8 @@
 # `docker-compose logs -f learner` follows the training. A role that crashes is restarted
 # (restart: on-failure) and rejoins: the learner and discriminator resume from their latest
 # checkpoints (--resume auto). When the learner finishes, every role exits 0 and `up` returns.
+# Endpoints come from the environment (TRGAIL_LISTEN, TRGAIL_CONNECT; TRGAIL_TLS and TRGAIL_ACL
+# in secure/docker-compose.yml, which adds mutual TLS and access control on top of this file).
 
 x-role: &role
   image: trgail:latest
@@ -19,6 +21,7 @@ x-role: &role
   restart: on-failure
   environment:
     RUST_LOG: ${RUST_LOG:-info,zenoh=warn}
+    TRGAIL_CONNECT: tcp/router:7447
   depends_on:
     router:
       condition: service_healthy
@@ -30,7 +33,9 @@ services:
   router:
     image: trgail:latest
     init: true
-    command: ["router", "--listen", "tcp/0.0.0.0:7447", "--run", "compose", "--until-run-ends"]
+    command: ["router", "--run", "compose", "--until-run-ends"]
+    environment:
+      TRGAIL_LISTEN: tcp/0.0.0.0:7447
     ports: ["${TRGAIL_PORT:-7447}:7447"]
     healthcheck:
       test: ["CMD", "bash", "-c", "exec 3<>/dev/tcp/127.0.0.1/7447"]
@@ -41,26 +46,26 @@ services:
   learner:
     <<: *role
     command: ["learner", "--config", "/etc/trgail/run.toml", "--steps", "${TRGAIL_STEPS:-1000000}",
-              "--zenoh-mode", "client", "--connect", "tcp/router:7447", "--run", "compose",
+              "--zenoh-mode", "client", "--run", "compose",
               "--run-dir", "/runs/compose", "--resume", "auto"]
 
   discriminator:
     <<: *role
     command: ["discriminator", "--config", "/etc/trgail/run.toml", "--steps", "${TRGAIL_STEPS:-1000000}",
-              "--zenoh-mode", "client", "--connect", "tcp/router:7447", "--run", "compose",
+              "--zenoh-mode", "client", "--run", "compose",
               "--run-dir", "/runs/compose", "--resume", "auto"]
 
   expert-stream:
     <<: *role
     command: ["expert-stream", "--config", "/etc/trgail/run.toml",
-              "--zenoh-mode", "client", "--connect", "tcp/router:7447", "--run", "compose"]
+              "--zenoh-mode", "client", "--run", "compose"]
 
   recorder:
     <<: *role
     command: ["record", "--out", "/runs/compose/log.mcap", "--learner-timeout", "10",
-              "--zenoh-mode", "client", "--connect", "tcp/router:7447", "--run", "compose"]
+              "--zenoh-mode", "client", "--run", "compose"]
 
   actor:
     <<: *role
     deploy: { replicas: 2 }
-    entrypoint: ["sh", "-c", "exec trgail actor --config /etc/trgail/run.toml --fragments-per-version 1 --zenoh-mode client --connect tcp/router:7447 --run compose --id actor-$$(hostname)"]
+    entrypoint: ["sh", "-c", "exec trgail actor --config /etc/trgail/run.toml --fragments-per-version 1 --zenoh-mode client --run compose --id actor-$$(hostname)"]

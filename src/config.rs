@@ -213,11 +213,17 @@ impl TrainConfig {
     /// Reads a TOML file; unknown keys are errors.
     pub fn from_file(path: &Path) -> anyhow::Result<TrainConfig> {
         let text = std::fs::read_to_string(path).with_context(|| format!("cannot read config {}", path.display()))?;
-        toml::from_str(&text).map_err(|e| {
-            // toml's Display spans several lines; keep the error on one.
-            let line = e.span().map(|s| text[..s.start.min(text.len())].lines().count().max(1));
+        TrainConfig::from_toml(&text, &path.display().to_string())
+    }
+
+    /// Parses TOML text (`origin` names it in errors); unknown keys are errors.
+    pub fn from_toml(text: &str, origin: &str) -> anyhow::Result<TrainConfig> {
+        toml::from_str(text).map_err(|e| {
+            // toml's Display spans several lines; keep the error on one. A span may end
+            // inside a multi-byte character: count lines on the bytes.
+            let line = e.span().map(|s| text.as_bytes()[..s.start.min(text.len())].split(|&b| b == b'\n').count().max(1));
             let at = line.map(|l| format!(" line {l}:")).unwrap_or_default();
-            anyhow::anyhow!("invalid config {}:{at} {}", path.display(), e.message().trim())
+            anyhow::anyhow!("invalid config {origin}:{at} {}", e.message().trim())
         })
     }
 

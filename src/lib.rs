@@ -23,6 +23,7 @@ pub mod cli;
 pub mod commands;
 pub mod config;
 pub mod demos;
+pub mod fuzz;
 pub mod logfmt;
 pub mod policy_file;
 pub mod record;

@@ -41,6 +41,11 @@ pub fn save(snap: &PolicySnapshot, path: &Path, extra: &BTreeMap<String, String>
 /// Reads a policy file; returns the snapshot and the extra metadata (prefix stripped).
 pub fn load(path: &Path, header: Header) -> anyhow::Result<(PolicySnapshot, BTreeMap<String, String>)> {
     let bytes = std::fs::read(path).with_context(|| format!("cannot read policy file {}", path.display()))?;
+    from_bytes(bytes, path, header)
+}
+
+/// Parses the bytes of a policy file (`path` names it in errors), as [`load`] does.
+pub fn from_bytes(bytes: Vec<u8>, path: &Path, header: Header) -> anyhow::Result<(PolicySnapshot, BTreeMap<String, String>)> {
     let (_, meta) = SafeTensors::read_metadata(&bytes)
         .map_err(|e| anyhow::anyhow!("{} is not a safetensors file: {e}", path.display()))?;
     let meta: BTreeMap<String, String> = meta.metadata().clone().unwrap_or_default().into_iter().collect();
@@ -55,7 +60,7 @@ pub fn load(path: &Path, header: Header) -> anyhow::Result<(PolicySnapshot, BTre
         header,
         version: get("version")?.parse().context("trgail.version")?,
         spec: serde_json::from_str(get("spec")?).context("trgail.spec")?,
-        weights: bytes.clone(),
+        weights: bytes,
         obs_norm: serde_json::from_str(get("obs_norm")?).context("trgail.obs_norm")?,
         env_steps: get("env_steps")?.parse().context("trgail.env_steps")?,
     };

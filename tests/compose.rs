@@ -24,7 +24,7 @@ fn compose_cmd() -> Vec<String> {
 /// One compose project of this test, taken down (containers, network) when dropped.
 struct Project {
     name: String,
-    file: PathBuf,
+    files: Vec<PathBuf>,
     env: Vec<(String, String)>,
 }
 
@@ -32,7 +32,11 @@ impl Project {
     fn command(&self, args: &[&str]) -> Command {
         let cmd = compose_cmd();
         let mut c = Command::new(&cmd[0]);
-        c.args(&cmd[1..]).args(["-p", &self.name, "-f"]).arg(&self.file).args(args);
+        c.args(&cmd[1..]).args(["-p", &self.name]);
+        for f in &self.files {
+            c.arg("-f").arg(f);
+        }
+        c.args(args);
         for (k, v) in &self.env {
             c.env(k, v);
         }
@@ -74,7 +78,17 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn build_images() {
+/// Builds the images once per test binary, and serializes the compose runs (two at once on
+/// two cores would only slow both).
+fn build_images() -> std::sync::MutexGuard<'static, ()> {
+    static BUILT: std::sync::Once = std::sync::Once::new();
+    static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let guard = SERIAL.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
+    BUILT.call_once(build_images_now);
+    guard
+}
+
+fn build_images_now() {
     let t = Instant::now();
     let out = Command::new("bash")
         .arg(root().join("deploy/images.sh"))
@@ -93,14 +107,15 @@ fn log_info(log: &Path) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
-#[test]
-fn compose_up_trains_and_every_service_exits_0() {
-    build_images();
-    let runs = common::temp_dir("compose");
+/// Brings `files` up as one project of this test on a 50k-step run and waits for `up` to
+/// return (at most 5 minutes); asserts every service ran and exited 0 without a restart.
+/// Returns the host folder of the run's files, `up`'s seconds and every container's log.
+fn compose_up(tag: &str, files: &[&str], services: &[&str]) -> (PathBuf, f64, String) {
+    let runs = common::temp_dir(tag);
     let port = trgail::transport::free_port().unwrap();
     let project = Project {
-        name: format!("trgail-test-{}", std::process::id()),
-        file: root().join("deploy/docker-compose.yml"),
+        name: format!("trgail-test-{tag}-{}", std::process::id()),
+        files: files.iter().map(|f| root().join(f)).collect(),
         env: vec![
             ("TRGAIL_STEPS".into(), "50000".into()),
             ("TRGAIL_RUNS".into(), runs.display().to_string()),
@@ -125,8 +140,7 @@ fn compose_up_trains_and_every_service_exits_0() {
     let logs = project.logs();
     assert!(status.success(), "compose up failed:\n{logs}");
     let exits = project.exits();
-    eprintln!("compose up returned after {up_s:.1} s; containers: {exits:?}");
-    let services = ["router", "learner", "discriminator", "expert-stream", "recorder", "actor"];
+    eprintln!("{tag}: compose up returned after {up_s:.1} s; containers: {exits:?}");
     for s in services {
         assert!(exits.iter().any(|(n, _, _)| n.contains(&format!("_{s}_")) || n.contains(&format!("-{s}-"))), "no {s} container: {exits:?}");
     }
@@ -134,12 +148,25 @@ fn compose_up_trains_and_every_service_exits_0() {
     for (name, code, restarts) in &exits {
         assert_eq!((*code, *restarts), (0, 0), "{name} exited {code} after {restarts} restarts:\n{logs}");
     }
+    (runs.join("compose"), up_s, logs)
+}
 
-    let dir = runs.join("compose");
+const SERVICES: [&str; 6] = ["router", "learner", "discriminator", "expert-stream", "recorder", "actor"];
+
+/// The run's summary.json, after checking it trained its budget with both actors.
+fn trained(dir: &Path) -> serde_json::Value {
     let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert!(summary["env_steps"].as_u64().unwrap() >= 50_000, "{summary}");
+    assert_eq!(summary["actors_seen"].as_array().unwrap().len(), 2, "{summary}");
+    summary
+}
+
+#[test]
+fn compose_up_trains_and_every_service_exits_0() {
+    let _serial = build_images();
+    let (dir, _, _) = compose_up("compose", &["deploy/docker-compose.yml"], &SERVICES);
+    let summary = trained(&dir);
     let actors: Vec<String> = summary["actors_seen"].as_array().unwrap().iter().map(|a| a.as_str().unwrap().to_string()).collect();
-    assert_eq!(actors.len(), 2, "{summary}");
     for f in ["metrics.csv", "curve.svg", "config.toml", "checkpoints/best.safetensors", "disc/latest/meta.json"] {
         assert!(dir.join(f).exists(), "{f} missing in {}", dir.display());
     }
@@ -158,4 +185,22 @@ fn compose_up_trains_and_every_service_exits_0() {
     assert!(out.status.success(), "rescore: {}", String::from_utf8_lossy(&out.stderr));
     let rows: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert!(rows.as_array().unwrap().len() >= 2, "{rows}");
+}
+
+/// The secure variant: certificates made by the `certs` service, every link mutual TLS, the
+/// router enforcing deploy/secure/acl.json5; the run trains and every service exits 0.
+#[test]
+fn secure_compose_up_trains_over_mutual_tls() {
+    let _serial = build_images();
+    let files = ["deploy/docker-compose.yml", "deploy/secure/docker-compose.yml"];
+    let mut services = SERVICES.to_vec();
+    services.push("certs");
+    let (dir, up_s, logs) = compose_up("compose-secure", &files, &services);
+    assert!(logs.contains("mutual TLS with /certs, access control /etc/trgail/acl.json5"), "{logs}");
+    trained(&dir);
+    let certs = dir.parent().unwrap().join("certs");
+    for f in ["ca.pem", "router.pem", "learner.key", "actor.pem"] {
+        assert!(certs.join(f).is_file(), "{f} missing in {}", certs.display());
+    }
+    eprintln!("secure compose: trained 50k steps over mutual TLS in {up_s:.1} s");
 }

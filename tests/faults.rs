@@ -17,140 +17,9 @@
 
 mod common;
 
-use std::collections::BTreeMap;
-use std::fs::File;
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use common::procs::Run;
+use std::path::Path;
 use std::time::{Duration, Instant};
-
-const RUN: &str = "faults";
-
-/// The run's processes, each logging to `<dir>/<name>.log`; killed when dropped.
-struct Run {
-    dir: PathBuf,
-    router: String,
-    procs: BTreeMap<String, Child>,
-    config: PathBuf,
-}
-
-impl Run {
-    fn new(dir: &Path) -> Run {
-        let config = dir.join("run.toml");
-        std::fs::write(
-            &config,
-            "task = \"pusher\"\nalgo = \"trgail\"\ntrajectories = 1\nsteps_per_update = 1024\n\
-             envs_per_actor = 4\nfragment_steps = 128\ncheckpoint_every = 2\neval_episodes = 2\n",
-        )
-        .unwrap();
-        let port = trgail::transport::free_port().unwrap();
-        Run { dir: dir.to_path_buf(), router: format!("tcp/127.0.0.1:{port}"), procs: BTreeMap::new(), config }
-    }
-
-    /// Starts `name` as `trgail <args>` (its log appended to, so a restart keeps the first
-    /// incarnation's lines).
-    fn start(&mut self, name: &str, args: &[&str]) {
-        let log = File::options().create(true).append(true).open(self.dir.join(format!("{name}.log"))).unwrap();
-        let child = Command::new(env!("CARGO_BIN_EXE_trgail"))
-            .args(args)
-            .env("RUST_LOG", "info,zenoh=warn")
-            .stdout(Stdio::null())
-            .stderr(log)
-            .spawn()
-            .unwrap();
-        self.procs.insert(name.to_string(), child);
-    }
-
-    /// Starts a role of the run: `trgail <role> --config run.toml` as a client of the router,
-    /// plus `extra`.
-    fn role(&mut self, name: &str, role: &str, extra: &[&str]) {
-        let (config, router) = (self.config.display().to_string(), self.router.clone());
-        let mut args = vec![role, "--config", &config, "--zenoh-mode", "client", "--connect", &router, "--run", RUN];
-        args.extend_from_slice(extra);
-        self.start(name, &args);
-    }
-
-    fn router(&mut self) {
-        let listen = self.router.clone();
-        self.start("router", &["router", "--listen", &listen, "--run", RUN]);
-    }
-
-    fn learner(&mut self, steps: u64) {
-        let (d, s) = (self.dir.display().to_string(), steps.to_string());
-        self.role("learner", "learner", &["--steps", &s, "--run-dir", &d, "--resume", "auto"]);
-    }
-
-    fn discriminator(&mut self) {
-        let d = self.dir.display().to_string();
-        self.role("discriminator", "discriminator", &["--run-dir", &d, "--resume", "auto", "--learner-timeout", "60"]);
-    }
-
-    fn actor(&mut self, id: &str) {
-        self.role(id, "actor", &["--id", id, "--fragments-per-version", "1", "--learner-timeout", "60"]);
-    }
-
-    fn recorder(&mut self) {
-        let (out, router) = (self.dir.join("log.mcap").display().to_string(), self.router.clone());
-        let args = ["record", "--out", &out, "--learner-timeout", "60", "--zenoh-mode", "client", "--connect", &router, "--run", RUN];
-        self.start("recorder", &args);
-    }
-
-    fn kill(&mut self, name: &str) {
-        let mut c = self.procs.remove(name).unwrap_or_else(|| panic!("no process {name}"));
-        c.kill().unwrap(); // SIGKILL
-        c.wait().unwrap();
-    }
-
-    fn log(&self, name: &str) -> String {
-        std::fs::read_to_string(self.dir.join(format!("{name}.log"))).unwrap_or_default()
-    }
-
-    /// metrics.csv rows as (version, disc_version), and the raw lines after the header.
-    fn metrics(&self) -> (Vec<(u64, Option<u64>)>, Vec<String>) {
-        let text = std::fs::read_to_string(self.dir.join("metrics.csv")).unwrap_or_default();
-        let mut lines = text.lines();
-        let Some(header) = lines.next() else { return (Vec::new(), Vec::new()) };
-        let disc_col = header.split(',').position(|c| c == "disc_version").unwrap();
-        let rows: Vec<String> = lines.map(str::to_string).collect();
-        let parsed = rows
-            .iter()
-            .filter_map(|l| {
-                let v: Vec<&str> = l.split(',').collect();
-                Some((v.first()?.parse().ok()?, v.get(disc_col).and_then(|d| d.parse().ok())))
-            })
-            .collect();
-        (parsed, rows)
-    }
-
-    fn version(&self) -> u64 {
-        self.metrics().0.iter().map(|r| r.0).max().unwrap_or(0)
-    }
-
-    fn disc_version(&self) -> u64 {
-        self.metrics().0.iter().filter_map(|r| r.1).max().unwrap_or(0)
-    }
-
-    /// Waits (at most `bound`) for `ok`, failing with every log if it does not come.
-    fn wait(&self, bound: Duration, what: &str, mut ok: impl FnMut(&Run) -> bool) -> f64 {
-        let t = Instant::now();
-        while !ok(self) {
-            if t.elapsed() > bound {
-                let logs: String = self.procs.keys().chain(["learner".to_string()].iter()).map(|n| format!("--- {n}\n{}\n", self.log(n))).collect();
-                panic!("timed out after {bound:?} waiting for {what}\n{logs}");
-            }
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        t.elapsed().as_secs_f64()
-    }
-}
-
-impl Drop for Run {
-    fn drop(&mut self) {
-        for c in self.procs.values_mut() {
-            let _ = c.kill();
-            let _ = c.wait();
-        }
-    }
-}
 
 fn log_info(path: &Path) -> serde_json::Value {
     let out = common::trgail(&["log", "info", "--json", path.to_str().unwrap()]);
@@ -161,7 +30,7 @@ fn log_info(path: &Path) -> serde_json::Value {
 #[test]
 fn every_role_is_killed_once_and_the_run_finishes() {
     let dir = common::temp_dir("faults");
-    let mut run = Run::new(&dir);
+    let mut run = Run::new(&dir, "faults");
     run.router();
     run.learner(50_000_000);
     run.recorder();
@@ -214,16 +83,14 @@ fn every_role_is_killed_once_and_the_run_finishes() {
         let meta = std::fs::read_to_string(r.dir.join("checkpoints/latest/meta.json")).unwrap_or_default();
         serde_json::from_str::<serde_json::Value>(&meta).ok().and_then(|m| m["version"].as_u64()).unwrap_or(0)
     };
-    let pid = run.procs["learner"].id().to_string();
-    let signal = |sig: &str| assert!(Command::new("kill").args([sig, &pid]).status().unwrap().success());
     let (published, ckpt) = loop {
-        signal("-STOP");
+        run.signal("learner", "-STOP");
         std::thread::sleep(Duration::from_millis(100));
         let (p, c) = (run.version(), ckpt_version(&run));
         if c > 0 && p > c {
             break (p, c);
         }
-        signal("-CONT");
+        run.signal("learner", "-CONT");
         std::thread::sleep(Duration::from_millis(150));
     };
     let (_, lines_before) = run.metrics();
@@ -244,27 +111,9 @@ fn every_role_is_killed_once_and_the_run_finishes() {
     assert!(resumed.iter().all(|&v| v > published), "no version number is used twice: {resumed:?} after {published}");
 
     // The end: the learner finishes, every role still running exits 0.
-    let mut learner = run.procs.remove("learner").unwrap();
-    let t = Instant::now();
-    let status = loop {
-        if let Some(s) = learner.try_wait().unwrap() {
-            break s;
-        }
-        assert!(t.elapsed() < Duration::from_secs(120), "the learner did not finish:\n{}", run.log("learner"));
-        std::thread::sleep(Duration::from_millis(100));
-    };
-    assert!(status.success(), "learner failed:\n{}", run.log("learner"));
+    run.expect_success("learner", Duration::from_secs(120));
     for name in ["discriminator", "expert", "recorder", "a0", "a2"] {
-        let mut c = run.procs.remove(name).unwrap();
-        let t = Instant::now();
-        let status = loop {
-            if let Some(s) = c.try_wait().unwrap() {
-                break s;
-            }
-            assert!(t.elapsed() < Duration::from_secs(30), "{name} still running after the learner finished:\n{}", run.log(name));
-            std::thread::sleep(Duration::from_millis(50));
-        };
-        assert!(status.success(), "{name} exited {status}:\n{}", run.log(name));
+        run.expect_success(name, Duration::from_secs(30));
     }
     let summary: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert!(summary["version"].as_u64().unwrap() > published, "{summary}");
@@ -280,7 +129,7 @@ fn every_role_is_killed_once_and_the_run_finishes() {
 #[test]
 fn helpers_exit_with_failure_when_the_learner_vanishes() {
     let dir = common::temp_dir("faults-vanish");
-    let mut run = Run::new(&dir);
+    let mut run = Run::new(&dir, "faults");
     run.router();
     let d = dir.display().to_string();
     run.role("learner", "learner", &["--algo", "ppo", "--steps", "50000000", "--run-dir", &d]);

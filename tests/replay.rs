@@ -67,6 +67,20 @@ fn record_info_rescore_and_replay_a_real_run() {
             Err(e) => panic!("only {got} of {fragments} replayed fragments arrived: {e}"),
         }
     }
+    // A run whose learner is alive is not replayed onto unless --force says so.
+    let _learner = listener.alive_token("learner").unwrap();
+    let replay_onto_live = |extra: &[&str]| {
+        let mut args = vec!["replay", log.to_str().unwrap(), "--speed", "0", "--connect", &endpoint, "--as-run", "replayed"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--topics", "trgail/*/rollout/**"]);
+        trgail(&args)
+    };
+    let out = replay_onto_live(&[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("live learner") && err.contains("--force"), "{err}");
+    let out = replay_onto_live(&["--force"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+
     // Bad input: a missing log and a glob that matches nothing.
     let out = trgail(&["rescore", "/no/such/log.mcap", "--task", "pusher"]);
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).starts_with("error:"));

@@ -13,7 +13,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use trgail_nets::InferencePolicy;
-use trgail_proto::{EpisodeSummary, Header, PolicySnapshot, RolloutFragment, SendError};
+use trgail_proto::{EpisodeSummary, Header, PolicySnapshot, RejectLog, RolloutFragment, SendError};
 
 /// Where policy snapshots come from.
 pub trait PolicySource {
@@ -127,6 +127,7 @@ pub struct RolloutWorker {
     obs: Vec<f32>,
     rng: ChaCha8Rng,
     stats: WorkerStats,
+    bad: RejectLog,
 }
 
 impl RolloutWorker {
@@ -143,6 +144,7 @@ impl RolloutWorker {
             venv,
             obs,
             stats: WorkerStats::default(),
+            bad: RejectLog::new("policy snapshot (does not load)"),
         })
     }
 
@@ -204,7 +206,7 @@ impl RolloutWorker {
             Ok(p) => Some(p),
             Err(e) => {
                 self.stats.bad_snapshots += 1;
-                tracing::warn!(version = snap.version, "ignoring a policy snapshot that does not load: {e}");
+                self.bad.reject(&snap.header.sender, &format_args!("version {}: {e}", snap.version));
                 None
             }
         }

@@ -27,7 +27,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use serde::Serialize;
-use trgail_proto::{DiscMetrics, DiscriminatorSnapshot, ExpertBatch, Header, RolloutFragment, SendError};
+use trgail_proto::{DiscMetrics, DiscriminatorSnapshot, ExpertBatch, Header, RejectLog, RolloutFragment, SendError};
 
 use crate::error::DiscError;
 use crate::settings::DiscSettings;
@@ -216,7 +216,7 @@ pub struct DiscService {
     /// The discriminator came from a checkpoint: its normalizer already holds the expert obs,
     /// so re-sent demonstrations are added without merging them again.
     resumed: bool,
-    rejected: BTreeMap<String, u64>,
+    reject_log: RejectLog,
     expert_seen: HashSet<(String, u64)>,
     duplicates: u64,
     /// New agent transitions not yet paid for by a training step.
@@ -239,7 +239,7 @@ impl DiscService {
             resumed: disc.version() > 0,
             disc,
             cfg,
-            rejected: BTreeMap::new(),
+            reject_log: RejectLog::new("input"),
             expert_seen: HashSet::new(),
             duplicates: 0,
             credit: 0,
@@ -309,6 +309,7 @@ impl DiscService {
             }
         }
         self.checkpoint()?;
+        self.reject_log.flush();
         Ok(DiscSummary {
             version: self.disc.version(),
             train_steps: self.train_steps,
@@ -316,7 +317,7 @@ impl DiscService {
             expert_rows: self.disc.expert_len() as u64,
             agent_samples_seen: self.agent_samples_seen,
             duplicate_expert_batches: self.duplicates,
-            rejected: self.rejected.clone(),
+            rejected: self.reject_log.counts().clone(),
             wall_s: start.elapsed().as_secs_f64(),
             idle_stop,
         })
@@ -431,14 +432,7 @@ impl DiscService {
     }
 
     fn reject(&mut self, source: String, reason: &str) {
-        let n = self.rejected.entry(source.clone()).or_insert(0);
-        *n += 1;
-        if *n == 1 {
-            tracing::warn!(
-                %source,
-                "rejected input (further rejections from this source are counted, not logged): {reason}"
-            );
-        }
+        self.reject_log.reject(&source, &reason);
     }
 
     /// One training step, and the publish / report / checkpoint it may be due for.
@@ -493,7 +487,7 @@ impl DiscService {
             expert_rows: self.disc.expert_len() as u64,
             agent_rows: self.disc.agent_len() as u64,
             agent_samples_seen: self.agent_samples_seen,
-            rejected: self.rejected.values().sum(),
+            rejected: self.reject_log.total(),
             wall_s,
             steps_per_s: self.train_steps as f64 / wall_s.max(1e-9),
             lr: self.lr(),

@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
-use trgail_proto::{DiscriminatorSnapshot, Header, PolicySnapshot, RolloutFragment, SendError};
+use trgail_proto::{DiscriminatorSnapshot, Header, PolicySnapshot, RejectLog, RolloutFragment, SendError};
 
 /// What arrives at the learner.
 // A fragment moves once per arrival; boxing it would add an allocation for nothing.
@@ -166,7 +166,7 @@ pub struct LearnerService {
     ppo: Ppo,
     cfg: ServiceConfig,
     composer: RewardComposer,
-    rejected: BTreeMap<String, u64>,
+    reject_log: RejectLog,
     stale: u64,
     versions_skipped: u64,
     used: BTreeMap<String, u64>,
@@ -190,7 +190,7 @@ impl LearnerService {
             composer: RewardComposer::new(cfg.reward.clone()),
             ppo,
             cfg,
-            rejected: BTreeMap::new(),
+            reject_log: RejectLog::new("input"),
             stale: 0,
             versions_skipped: 0,
             used: BTreeMap::new(),
@@ -225,13 +225,14 @@ impl LearnerService {
             self.ppo_loop(io, stop, &mut st)?;
         }
         self.checkpoint()?;
+        self.reject_log.flush();
         Ok(ServiceSummary {
             version: self.ppo.version(),
             env_steps: self.ppo.env_steps(),
             run_env_steps: self.ppo.env_steps() - st.steps_at_start,
             updates: st.updates,
             wall_s: st.start.elapsed().as_secs_f64(),
-            rejected: self.rejected.clone(),
+            rejected: self.reject_log.counts().clone(),
             stale_dropped: self.stale,
             versions_skipped: self.versions_skipped,
             fragments_by_actor: self.used.clone(),
@@ -454,11 +455,7 @@ impl LearnerService {
     }
 
     fn reject(&mut self, source: String, reason: &str) {
-        let n = self.rejected.entry(source.clone()).or_insert(0);
-        *n += 1;
-        if *n == 1 {
-            tracing::warn!(%source, "rejected input (further rejections from this source are counted, not logged): {reason}");
-        }
+        self.reject_log.reject(&source, &reason);
     }
 
     fn update(&mut self, batch: &[RolloutFragment], st: &RunState) -> Result<UpdateReport, LearnerError> {
@@ -492,7 +489,7 @@ impl LearnerService {
             reward,
             lag,
             stale_dropped: self.stale,
-            rejected: self.rejected.clone(),
+            rejected: self.reject_log.counts().clone(),
         }
     }
 

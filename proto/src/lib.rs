@@ -80,6 +80,7 @@ mod message;
 mod obs_norm;
 #[cfg(any(test, feature = "testing"))]
 mod random;
+mod reject_log;
 mod snapshot;
 mod spec;
 mod validate;
@@ -104,3 +105,4 @@ pub use spec::{
     VALUE_PREFIX,
 };
 pub use validate::check_finite;
+pub use reject_log::{RejectLog, MAX_SOURCES_COUNTED, MAX_SOURCES_LOGGED, OTHER as OTHER_SOURCES, SUMMARY_PERIOD};

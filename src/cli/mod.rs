@@ -48,6 +48,9 @@ pub enum Command {
     Eval(EvalArgs),
     /// A zenoh router (for multi-host runs and docker compose): routes until killed.
     Router(RouterArgs),
+    /// Make a CA and one certificate per role for mutual TLS (`--tls DIR` on every role) and
+    /// the router's access control (`trgail router --acl`).
+    Certs(CertsArgs),
     /// Expert demonstrations: record a policy's trajectories to MCAP.
     #[command(subcommand)]
     Expert(ExpertCommand),
@@ -144,6 +147,31 @@ pub struct RouterArgs {
     /// up` returns when the run is over.
     #[arg(long)]
     pub until_run_ends: bool,
+    /// Enforce this zenoh access-control policy (a JSON5 file holding the `access_control`
+    /// object, e.g. deploy/secure/acl.json5): subjects are certificate common names, so it
+    /// needs --tls.
+    #[arg(long, value_name = "FILE", env = "TRGAIL_ACL")]
+    pub acl: Option<PathBuf>,
+}
+
+/// `trgail certs`
+#[derive(Debug, Args)]
+pub struct CertsArgs {
+    /// Directory to write ca.pem, ca.key and <role>.pem/<role>.key into (created if needed).
+    /// A complete set already there is kept.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Another name (host name or IP address) the certificates answer to, e.g. the learner
+    /// machine's address that actors connect to (repeatable). localhost, 127.0.0.1, ::1 and the
+    /// role's own name (`router` for compose) are always included.
+    #[arg(long, value_name = "NAME")]
+    pub san: Vec<String>,
+    /// Days the certificates are valid.
+    #[arg(long, default_value_t = 365, value_parser = clap::value_parser!(u32).range(1..=36_500))]
+    pub days: u32,
+    /// Replace whatever certificate files are there.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `trgail rescore`
@@ -192,6 +220,10 @@ pub struct ReplayArgs {
     /// Publish under this run id instead of the recorded one (keys trgail/<run>/...).
     #[arg(long = "as-run", value_name = "ID")]
     pub as_run: Option<String>,
+    /// Publish even onto a run whose learner is alive. Its actors would adopt a replayed policy
+    /// snapshot with a higher version than the learner's, so replay refuses that by default.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Output formats of `trgail export`.

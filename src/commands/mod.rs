@@ -3,6 +3,7 @@
 mod bench_env;
 mod bench_record;
 mod bench_train;
+mod certs;
 mod env;
 pub mod experiment;
 pub mod eval;
@@ -34,6 +35,7 @@ pub fn run(command: Command) -> anyhow::Result<()> {
         Command::Eval(a) => eval::run(&a),
         Command::Expert(ExpertCommand::Record(a)) => expert::record(&a),
         Command::Router(a) => router::run(&a),
+        Command::Certs(a) => certs::run(&a),
         Command::Rescore(a) => rescore::run(&a),
         Command::Replay(a) => replay::run(&a),
         Command::Export(a) => export::run(&a),

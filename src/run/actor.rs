@@ -69,7 +69,7 @@ impl ActorRole {
             // Across processes a fragment can be lost (a router or learner restarting).
             credit_timeout: ctx.timeouts.learner.map(|_| CREDIT_TIMEOUT),
         };
-        let bus = Arc::new(Bus::open(zenoh, &placement.id)?);
+        let bus = Arc::new(Bus::open_as(zenoh, "actor", &placement.id)?);
         let (inbox, outbox) = actor_links(bus.clone())?;
         Ok(ActorRole {
             id: placement.id,

@@ -12,10 +12,10 @@ use std::path::PathBuf;
 #[derive(Debug, Clone, Args, Default)]
 pub struct ZenohArgs {
     /// Endpoint to listen on, e.g. tcp/127.0.0.1:7447 (repeatable).
-    #[arg(long = "listen", value_name = "ENDPOINT")]
+    #[arg(long = "listen", value_name = "ENDPOINT", env = "TRGAIL_LISTEN")]
     pub listen: Vec<String>,
     /// Endpoint of a peer or router to connect to, e.g. tcp/10.0.0.5:7447 (repeatable).
-    #[arg(long = "connect", value_name = "ENDPOINT")]
+    #[arg(long = "connect", value_name = "ENDPOINT", env = "TRGAIL_CONNECT")]
     pub connect: Vec<String>,
     /// A zenoh JSON5 configuration file; --listen/--connect still override its endpoints.
     #[arg(long = "zenoh-config", value_name = "FILE")]
@@ -32,6 +32,15 @@ pub struct ZenohArgs {
     /// Run id: every key of this run lives under trgail/<run>/.
     #[arg(long = "run", value_name = "ID", default_value = "default")]
     pub run: String,
+    /// Mutual TLS with the certificates in DIR (made by `trgail certs --out DIR`): this role
+    /// presents its own certificate and trusts only DIR's CA. Every --listen/--connect
+    /// endpoint must then be tls/HOST:PORT.
+    #[arg(long = "tls", value_name = "DIR", env = "TRGAIL_TLS")]
+    pub tls: Option<PathBuf>,
+    /// Which certificate of the --tls directory to present [default: the role's own:
+    /// learner, actor, discriminator, expert-stream, recorder or router].
+    #[arg(long = "tls-identity", value_name = "NAME")]
+    pub tls_identity: Option<String>,
 }
 
 impl ZenohArgs {
@@ -44,11 +53,14 @@ impl ZenohArgs {
             mode: None,
             connect_timeout: None,
             run: run.into(),
+            tls: None,
+            tls_identity: None,
         }
     }
 
-    /// The zenoh configuration these flags describe.
-    pub fn config(&self) -> anyhow::Result<zenoh::Config> {
+    /// The zenoh configuration these flags describe, for a role whose own certificate (with
+    /// --tls) is `identity`'s unless --tls-identity names another.
+    pub fn config(&self, identity: &str) -> anyhow::Result<zenoh::Config> {
         let mut c = match &self.zenoh_config {
             Some(p) => {
                 if !p.exists() {
@@ -95,20 +107,33 @@ impl ZenohArgs {
             // whole 500 ms and warned "Scouting delay elapsed" (twice per `trgail train`). The
             // roles wait for what they need themselves (snapshot queries, liveliness).
             set(&mut c, "open/return_conditions/connect_scouted", "false".into())?;
+            // zenoh reassembles messages up to 1 GiB by default; nothing trgail sends is
+            // larger than the codec's limit, so a peer cannot make it buffer more.
+            let max = trgail_proto::MAX_BODY_BYTES + trgail_proto::PREFIX_LEN;
+            set(&mut c, "transport/link/rx/max_message_size", max.to_string())?;
         }
+        let tls = self.tls.is_some();
         let endpoints = |v: &[String]| -> anyhow::Result<String> {
             for e in v {
                 if !e.contains('/') {
                     bail!("endpoint {e:?} needs a protocol, e.g. tcp/127.0.0.1:7447");
                 }
             }
+            if self.zenoh_config.is_none() || tls {
+                // A config file of one's own may carry its TLS settings itself.
+                super::tls::check_endpoints(v, tls)?;
+            }
             serde_json::to_string(v).context("endpoints")
         };
+        if let Some(dir) = &self.tls {
+            super::tls::TlsFiles::in_dir(dir, self.tls_identity.as_deref().unwrap_or(identity))?.apply(&mut c)?;
+        }
         if !self.listen.is_empty() {
             set(&mut c, "listen/endpoints", endpoints(&self.listen)?)?;
         } else if self.zenoh_config.is_none() && !client {
             // A peer listens on all interfaces by default: keep it on loopback.
-            set(&mut c, "listen/endpoints", r#"["tcp/127.0.0.1:0"]"#.into())?;
+            let local = if tls { r#"["tls/127.0.0.1:0"]"# } else { r#"["tcp/127.0.0.1:0"]"# };
+            set(&mut c, "listen/endpoints", local.into())?;
         }
         if !self.connect.is_empty() {
             set(&mut c, "connect/endpoints", endpoints(&self.connect)?)?;
@@ -149,23 +174,23 @@ mod tests {
         let file = std::env::temp_dir().join(format!("trgail-zenoh-mode-{}.json5", std::process::id()));
         std::fs::write(&file, r#"{ mode: "client", connect: { endpoints: ["tcp/127.0.0.1:7447"] } }"#).unwrap();
         let args = ZenohArgs { zenoh_config: Some(file.clone()), ..ZenohArgs::loopback("r", None, None) };
-        assert_eq!(get(&args.config().unwrap(), "mode"), "client");
+        assert_eq!(get(&args.config("learner").unwrap(), "mode"), "client");
         let args = ZenohArgs { mode: Some("peer".into()), ..args };
-        assert_eq!(get(&args.config().unwrap(), "mode"), "peer");
+        assert_eq!(get(&args.config("learner").unwrap(), "mode"), "peer");
         // No file, no flag: a peer.
-        assert_eq!(get(&ZenohArgs::loopback("r", None, None).config().unwrap(), "mode"), "peer");
+        assert_eq!(get(&ZenohArgs::loopback("r", None, None).config("learner").unwrap(), "mode"), "peer");
         let bad = ZenohArgs { mode: Some("leader".into()), ..ZenohArgs::loopback("r", None, None) };
-        assert!(bad.config().unwrap_err().to_string().contains("peer, client or router"));
+        assert!(bad.config("learner").unwrap_err().to_string().contains("peer, client or router"));
         std::fs::remove_file(file).unwrap();
     }
 
     #[test]
     fn a_client_waits_for_its_router() {
         let client = ZenohArgs { mode: Some("client".into()), ..ZenohArgs::loopback("r", None, Some(7447)) };
-        let c = client.config().unwrap();
+        let c = client.config("actor").unwrap();
         assert_eq!(get(&c, "connect/timeout_ms"), "60000");
         assert_eq!(get(&c, "connect/exit_on_failure"), "true");
         let quick = ZenohArgs { connect_timeout: Some(1.5), ..client };
-        assert_eq!(get(&quick.config().unwrap(), "connect/timeout_ms"), "1500");
+        assert_eq!(get(&quick.config("actor").unwrap(), "connect/timeout_ms"), "1500");
     }
 }

@@ -66,6 +66,24 @@ impl LatestPublisher {
 /// A set of encoded messages served to every query (see [`Bus::serve_all`]).
 pub type SharedSet = Arc<Mutex<Vec<Arc<Vec<u8>>>>>;
 
+/// What to check when a session does not open, for the settings in `args`.
+fn open_hint(args: &ZenohArgs) -> String {
+    let tls_endpoint = args.connect.iter().any(|e| e.starts_with("tls/"));
+    if args.tls.is_some() {
+        "; with --tls: is the router up on that tls/ endpoint, signed by the same CA (the same \
+         `trgail certs` directory), and does its certificate name the host connected to (--san)?"
+            .into()
+    } else if tls_endpoint {
+        "; on a tls/ endpoint: does the --zenoh-config file give a client certificate and key that \
+         the router's CA signed (or pass --tls DIR)?"
+            .into()
+    } else if !args.connect.is_empty() {
+        "; if the router uses TLS, connect with tls/HOST:PORT and --tls DIR".into()
+    } else {
+        String::new()
+    }
+}
+
 /// One role's session.
 pub struct Bus {
     session: zenoh::Session,
@@ -75,13 +93,23 @@ pub struct Bus {
 }
 
 impl Bus {
-    /// Opens a session with `args`, as role instance `sender` (e.g. `actor-0`).
+    /// Opens a session with `args`, as role instance `sender` (e.g. `learner`), presenting
+    /// the certificate named `sender` when `args` asks for TLS.
     pub fn open(args: &ZenohArgs, sender: &str) -> anyhow::Result<Bus> {
+        Bus::open_as(args, sender, sender)
+    }
+
+    /// As [`Bus::open`], presenting the certificate of `identity` (e.g. `actor` for `actor-3`).
+    pub fn open_as(args: &ZenohArgs, identity: &str, sender: &str) -> anyhow::Result<Bus> {
+        Bus::with_config(args, args.config(identity)?, sender)
+    }
+
+    /// Opens a session with a zenoh configuration made from `args` and then changed (e.g. the
+    /// router's access control); `args` gives the run id.
+    pub fn with_config(args: &ZenohArgs, config: zenoh::Config, sender: &str) -> anyhow::Result<Bus> {
         let keys = Keys::new(&args.run).with_context(|| format!("invalid --run {:?}", args.run))?;
         trgail_proto::validate_segment("sender", sender)?;
-        let session = zenoh::open(args.config()?)
-            .wait()
-            .map_err(|e| anyhow::anyhow!("cannot open a zenoh session: {e}"))?;
+        let session = zenoh::open(config).wait().map_err(|e| anyhow::anyhow!("cannot open a zenoh session: {e}{}", open_hint(args)))?;
         Ok(Bus {
             session,
             keys,
@@ -260,6 +288,21 @@ impl Bus {
             .declare_token(key.clone())
             .wait()
             .map_err(|e| anyhow::anyhow!("cannot declare liveliness {key}: {e}"))
+    }
+
+    /// The liveliness tokens alive now under `key` (may contain wildcards), as keys; empty if
+    /// none answered within `timeout`. Any run's keys, not only this bus's.
+    pub fn alive_now(&self, key: &str, timeout: Duration) -> Vec<String> {
+        let Ok(replies) = self.session.liveliness().get(key.to_string()).timeout(timeout).wait() else {
+            return Vec::new();
+        };
+        let mut out = Vec::new();
+        while let Ok(reply) = replies.recv() {
+            if let Ok(sample) = reply.result() {
+                out.push(sample.key_expr().to_string());
+            }
+        }
+        out
     }
 
     /// Watches the liveliness of every instance of `role`: the channel gets

@@ -24,8 +24,8 @@ pub struct DiscLink {
     snapshots: LatestPublisher,
     _alive: LivelinessToken,
     metrics_key: String,
-    /// Expert batches fetched by query, handed out before the channel.
-    fetched: Vec<ExpertBatch>,
+    /// Expert batches fetched by query (and replies refused), handed out before the channel.
+    fetched: Vec<DiscIncoming>,
     expert_seen: bool,
     last_query: Option<Instant>,
 }
@@ -72,11 +72,11 @@ impl DiscLink {
         let key = self.bus.keys().expert();
         for r in self.bus.fetch_all::<ExpertBatch>(&key, EXPERT_QUERY_TIMEOUT) {
             match r {
-                Ok(b) => self.fetched.push(b),
-                Err(e) => tracing::warn!("bad expert batch from {key}: {e}"),
+                Ok(b) => self.fetched.push(DiscIncoming::Expert(b)),
+                Err(e) => self.fetched.push(DiscIncoming::Rejected { source: format!("{key} (query)"), reason: e.to_string() }),
             }
         }
-        if !self.fetched.is_empty() {
+        if self.fetched.iter().any(|i| matches!(i, DiscIncoming::Expert(_))) {
             tracing::info!("{} expert batches fetched from the expert stream", self.fetched.len());
         }
     }
@@ -85,9 +85,9 @@ impl DiscLink {
 impl DiscIo for DiscLink {
     fn recv(&mut self, timeout: Duration) -> Option<DiscIncoming> {
         self.query_experts();
-        if let Some(b) = self.fetched.pop() {
-            self.expert_seen = true;
-            return Some(DiscIncoming::Expert(b));
+        if let Some(item) = self.fetched.pop() {
+            self.expert_seen |= matches!(item, DiscIncoming::Expert(_));
+            return Some(item);
         }
         match self.rx.recv_timeout(timeout) {
             Ok(item) => {

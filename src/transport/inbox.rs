@@ -6,7 +6,7 @@ use super::bus::{Bus, Incoming};
 use std::sync::mpsc::Receiver;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use trgail_proto::{DiscriminatorSnapshot, Message, PolicySnapshot};
+use trgail_proto::{DiscriminatorSnapshot, Message, PolicySnapshot, RejectLog};
 use zenoh::pubsub::Subscriber;
 
 /// A snapshot with a version that only grows.
@@ -47,13 +47,14 @@ pub struct SnapshotInbox<M> {
     last_fetch: Option<Instant>,
     /// Ask the queryable at the next poll even though a snapshot is held.
     refetch: bool,
+    bad: RejectLog,
 }
 
 impl<M: Message + Versioned + Send + 'static> SnapshotInbox<M> {
     /// Subscribes to `key`.
     pub fn new(bus: Arc<Bus>, key: String, fetch: FetchPolicy) -> anyhow::Result<SnapshotInbox<M>> {
         let (sub, rx) = bus.subscribe::<M>(&key)?;
-        Ok(SnapshotInbox { bus, key, rx, _sub: sub, fetch, newest: None, last_fetch: None, refetch: false })
+        Ok(SnapshotInbox { bus, key, rx, _sub: sub, fetch, newest: None, last_fetch: None, refetch: false, bad: RejectLog::new(M::NAME) })
     }
 
     fn accept(&mut self, snap: M) -> Option<M> {
@@ -77,7 +78,7 @@ impl<M: Message + Versioned + Send + 'static> SnapshotInbox<M> {
         while let Ok(item) = self.rx.try_recv() {
             match item {
                 Incoming::Message(s) => best = self.accept(s).or(best),
-                Incoming::Rejected { key, error } => tracing::warn!("bad {} on {key}: {error}", M::NAME),
+                Incoming::Rejected { key, error } => self.bad.reject(&key, &error),
             }
         }
         let due = self.last_fetch.is_none_or(|t| t.elapsed() > self.fetch.every);
@@ -85,7 +86,7 @@ impl<M: Message + Versioned + Send + 'static> SnapshotInbox<M> {
             self.last_fetch = Some(Instant::now());
             match self.bus.fetch_latest::<M>(&self.key, self.fetch.timeout) {
                 Some(Ok(s)) => best = self.accept(s),
-                Some(Err(e)) => tracing::warn!("bad {} from {}: {e}", M::NAME, self.key),
+                Some(Err(e)) => self.bad.reject(&format!("{} (query)", self.key), &e),
                 None => {}
             }
         }

@@ -12,6 +12,7 @@ mod disc_link;
 mod expert_server;
 mod inbox;
 mod roles;
+pub mod tls;
 
 pub use args::{free_port, parse_seconds, ZenohArgs};
 pub use bus::{AliveEvents, Bus, Incoming, LatestPublisher, LatestSlot, SharedSet};
