@@ -183,6 +183,7 @@ fn a_flood_of_garbage_leaves_the_run_and_its_logs_intact() {
     run.learner(50_000_000);
     run.discriminator();
     run.role("expert", "expert-stream", &["--learner-timeout", "60"]);
+    run.recorder();
     run.actor("a0");
     run.actor("a1");
     let bound = Duration::from_secs(60);
@@ -250,7 +251,7 @@ fn a_flood_of_garbage_leaves_the_run_and_its_logs_intact() {
     }
     run.signal("learner", "-TERM");
     run.expect_success("learner", Duration::from_secs(60));
-    for name in ["discriminator", "expert", "a0", "a1"] {
+    for name in ["discriminator", "expert", "recorder", "a0", "a1"] {
         run.expect_success(name, Duration::from_secs(30));
     }
     for (name, before) in &lines_before {
