@@ -49,6 +49,19 @@ fn forged_policy(bus: &Bus, version: u64) -> Vec<u8> {
 
 const FORGED_VERSION: u64 = 1_000_000;
 
+/// Starts the router (with `router_extra`), a learner with a budget it never reaches (the
+/// tests end it with SIGTERM), the discriminator, the expert stream, the recorder and actors
+/// a0 and a1.
+fn start_every_role(run: &mut Run, router_extra: &[&str]) {
+    run.router_with(router_extra);
+    run.learner(50_000_000);
+    run.discriminator();
+    run.role("expert", "expert-stream", &["--learner-timeout", "60"]);
+    run.recorder();
+    run.actor("a0");
+    run.actor("a1");
+}
+
 /// A run over mutual TLS with the router's access control trains; a peer holding an actor's
 /// certificate forges a policy snapshot (version 10^6), serves it to late joiners and says
 /// the run is finished: no actor adopts it, no helper stops, training goes on, a late actor
@@ -61,13 +74,7 @@ fn a_run_over_mutual_tls_trains_and_only_the_learner_may_publish_a_policy() {
     let certs = certs(&dir, "certs");
     let tls = vec!["--tls".to_string(), certs.display().to_string()];
     let mut run = Run::with_scheme(&dir, "secure", "tls", tls);
-    run.router_with(&["--acl", &acl()]);
-    run.learner(50_000_000);
-    run.discriminator();
-    run.role("expert", "expert-stream", &["--learner-timeout", "60"]);
-    run.recorder();
-    run.actor("a0");
-    run.actor("a1");
+    start_every_role(&mut run, &["--acl", &acl()]);
     let bound = Duration::from_secs(60);
     let s = run.wait(bound, "updates over mutual TLS", |r| r.version() >= 5 && r.disc_version() > 0);
     eprintln!("mutual TLS: 5 updates with the discriminator's reward after {s:.1} s");
@@ -179,13 +186,7 @@ fn clients_without_the_runs_certificates_are_refused() {
 fn a_flood_of_garbage_leaves_the_run_and_its_logs_intact() {
     let dir = common::temp_dir("secure-flood");
     let mut run = Run::new(&dir, "flood");
-    run.router();
-    run.learner(50_000_000);
-    run.discriminator();
-    run.role("expert", "expert-stream", &["--learner-timeout", "60"]);
-    run.recorder();
-    run.actor("a0");
-    run.actor("a1");
+    start_every_role(&mut run, &[]);
     let bound = Duration::from_secs(60);
     run.wait(bound, "the first updates", |r| r.version() >= 3 && r.disc_version() > 0);
     let lines_before: BTreeMap<String, usize> = run.procs.keys().map(|n| (n.clone(), run.log(n).lines().count())).collect();
