@@ -345,7 +345,7 @@ impl DiscService {
         match item {
             DiscIncoming::Agent(f) => self.on_fragment(&f),
             DiscIncoming::Expert(b) => self.on_expert(&b),
-            DiscIncoming::Rejected { source, reason } => self.reject(source, &reason),
+            DiscIncoming::Rejected { source, reason } => self.reject_log.reject(&source, &reason),
         }
     }
 
@@ -380,10 +380,7 @@ impl DiscService {
                     .map_err(|e| e.to_string())
             });
         if let Err(reason) = checked {
-            self.reject(
-                f.header.sender.clone(),
-                &format!("rollout fragment: {reason}"),
-            );
+            self.reject_log.reject(&f.header.sender, &format!("rollout fragment: {reason}"));
             return;
         }
         self.agent_samples_seen += n as u64;
@@ -403,7 +400,7 @@ impl DiscService {
                 "expert batch of task {:?}, this discriminator trains {:?}",
                 b.task, self.cfg.task
             );
-            self.reject(sender.clone(), &reason);
+            self.reject_log.reject(sender, &reason);
             return;
         }
         let id = (sender.clone(), b.header.seq);
@@ -427,12 +424,8 @@ impl DiscService {
             Ok(()) => {
                 self.expert_seen.insert(id);
             }
-            Err(reason) => self.reject(sender.clone(), &format!("expert batch: {reason}")),
+            Err(reason) => self.reject_log.reject(sender, &format!("expert batch: {reason}")),
         }
-    }
-
-    fn reject(&mut self, source: String, reason: &str) {
-        self.reject_log.reject(&source, &reason);
     }
 
     /// One training step, and the publish / report / checkpoint it may be due for.

@@ -295,13 +295,13 @@ impl LearnerService {
         st.last_input = Instant::now();
         let f = match item {
             Incoming::Rejected { source, reason } => {
-                self.reject(source, &reason);
+                self.reject_log.reject(&source, &reason);
                 return None;
             }
             Incoming::Fragment(f) => f,
         };
         if let Err(reason) = self.check(&f) {
-            self.reject(f.header.sender.clone(), &reason);
+            self.reject_log.reject(&f.header.sender, &reason);
             return None;
         }
         if f.policy_version > self.ppo.version() {
@@ -325,7 +325,7 @@ impl LearnerService {
             let spec = self.ppo.spec();
             let (od, ad) = (spec.obs_dim, spec.act_dim);
             if let Err(e) = self.composer.offer(&snap, od, ad) {
-                self.reject(snap.header.sender.clone(), &e.to_string());
+                self.reject_log.reject(&snap.header.sender, &e);
             }
         }
     }
@@ -452,10 +452,6 @@ impl LearnerService {
         self.ppo.advance_version(version + 1);
         self.versions_skipped += version + 1 - own;
         self.republish = true;
-    }
-
-    fn reject(&mut self, source: String, reason: &str) {
-        self.reject_log.reject(&source, &reason);
     }
 
     fn update(&mut self, batch: &[RolloutFragment], st: &RunState) -> Result<UpdateReport, LearnerError> {

@@ -8,6 +8,11 @@ use crate::transport::{free_port, ZenohArgs};
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
+use std::time::Duration;
+
+/// How long an embedded actor waits for its session to be linked to every other before it
+/// starts stepping.
+const LINK_TIMEOUT: Duration = Duration::from_secs(10);
 
 /// Runs a whole training of `ctx` in-process and returns summary.json's content: the
 /// learner's summary with every other role's under `actors`, `discriminator`,
@@ -36,8 +41,14 @@ pub fn train_embedded(
             let disc_resume = disc_checkpoint_beside(resume);
             roles.push(spawn("discriminator", ctx.discriminator(&peer(), disc_resume.as_deref())?, others.clone())?);
         }
-        for i in 0..ctx.cfg.actors {
-            let actor = ctx.actor(&peer(), ActorPlacement::embedded(ctx, i))?;
+        let actors = (0..ctx.cfg.actors)
+            .map(|i| ctx.actor(&peer(), ActorPlacement::embedded(ctx, i)))
+            .collect::<anyhow::Result<Vec<_>>>()?;
+        // Every session but the actor's own: the learner's, the others' started above, the
+        // other actors'.
+        let peers = roles.len() + actors.len();
+        for (i, actor) in actors.into_iter().enumerate() {
+            actor.await_links(peers, LINK_TIMEOUT);
             roles.push(spawn(&format!("actor-{i}"), actor, others.clone())?);
         }
         Ok(())

@@ -11,7 +11,8 @@ use trgail_proto::{decode, encode, DecodeError, Header, Keys, Message, SendError
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::qos::CongestionControl;
-use zenoh::query::Queryable;
+use zenoh::handlers::FifoChannelHandler;
+use zenoh::query::{Queryable, Reply};
 use zenoh::Wait;
 
 /// What a typed subscription delivers: a valid message, or the reason the
@@ -66,6 +67,17 @@ impl LatestPublisher {
 /// A set of encoded messages served to every query (see [`Bus::serve_all`]).
 pub type SharedSet = Arc<Mutex<Vec<Arc<Vec<u8>>>>>;
 
+/// Every successful reply of a query until it ends, mapped by `f`, in arrival order.
+fn samples<T>(replies: &FifoChannelHandler<Reply>, f: impl Fn(&zenoh::sample::Sample) -> T) -> Vec<T> {
+    let mut out = Vec::new();
+    while let Ok(reply) = replies.recv() {
+        if let Ok(sample) = reply.result() {
+            out.push(f(sample));
+        }
+    }
+    out
+}
+
 /// What to check when a session does not open, for the settings in `args`.
 fn open_hint(args: &ZenohArgs) -> String {
     let tls_endpoint = args.connect.iter().any(|e| e.starts_with("tls/"));
@@ -116,6 +128,12 @@ impl Bus {
             sender: sender.to_string(),
             seq: AtomicU64::new(0),
         })
+    }
+
+    /// How many zenoh sessions this one is linked to directly now. Peers route nothing for
+    /// each other, so a peer reaches another only once gossip has linked them.
+    pub fn linked_peers(&self) -> usize {
+        self.session.info().peers_zid().wait().count()
     }
 
     /// The run's key builder.
@@ -271,13 +289,7 @@ impl Bus {
         else {
             return Vec::new();
         };
-        let mut out = Vec::new();
-        while let Ok(reply) = replies.recv() {
-            if let Ok(sample) = reply.result() {
-                out.push((sample.key_expr().to_string(), sample.payload().to_bytes().into_owned()));
-            }
-        }
-        out
+        samples(&replies, |s| (s.key_expr().to_string(), s.payload().to_bytes().into_owned()))
     }
 
     /// Declares this role instance alive under `alive/<role>/<id>` until dropped.
@@ -296,13 +308,7 @@ impl Bus {
         let Ok(replies) = self.session.liveliness().get(key.to_string()).timeout(timeout).wait() else {
             return Vec::new();
         };
-        let mut out = Vec::new();
-        while let Ok(reply) = replies.recv() {
-            if let Ok(sample) = reply.result() {
-                out.push(sample.key_expr().to_string());
-            }
-        }
-        out
+        samples(&replies, |s| s.key_expr().to_string())
     }
 
     /// Watches the liveliness of every instance of `role`: the channel gets

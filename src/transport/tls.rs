@@ -69,12 +69,13 @@ impl TlsFiles {
             let abs = std::fs::canonicalize(p).with_context(|| format!("{}", p.display()))?;
             serde_json::to_string(&abs.to_string_lossy()).context("certificate path")
         };
+        let (ca, cert, key) = (path(&self.ca)?, path(&self.cert)?, path(&self.key)?);
         let settings = [
-            ("root_ca_certificate", path(&self.ca)?),
-            ("listen_certificate", path(&self.cert)?),
-            ("listen_private_key", path(&self.key)?),
-            ("connect_certificate", path(&self.cert)?),
-            ("connect_private_key", path(&self.key)?),
+            ("root_ca_certificate", ca),
+            ("listen_certificate", cert.clone()),
+            ("listen_private_key", key.clone()),
+            ("connect_certificate", cert),
+            ("connect_private_key", key),
             ("enable_mtls", "true".to_string()),
             ("verify_name_on_connect", "true".to_string()),
         ];
