@@ -182,6 +182,10 @@ pub struct DiscSummary {
     pub wall_s: f64,
     /// Whether the loop stopped for lack of input.
     pub idle_stop: bool,
+    /// Seconds in training steps (sampling, forward, backward, optimizer).
+    pub train_s: f64,
+    /// Seconds publishing snapshots (serializing the weights and sending them).
+    pub publish_s: f64,
 }
 
 /// Sums of per-step [`Metrics`] since the last report.
@@ -229,6 +233,8 @@ pub struct DiscService {
     warned_no_expert: bool,
     /// Newest policy version seen in the agent data (drives the learning-rate schedule).
     policy_version: u64,
+    train_s: f64,
+    publish_s: f64,
 }
 
 impl DiscService {
@@ -250,6 +256,8 @@ impl DiscService {
             window: Window::default(),
             warned_no_expert: false,
             policy_version: 0,
+            train_s: 0.0,
+            publish_s: 0.0,
         }
     }
 
@@ -320,6 +328,8 @@ impl DiscService {
             rejected: self.reject_log.counts().clone(),
             wall_s: start.elapsed().as_secs_f64(),
             idle_stop,
+            train_s: self.train_s,
+            publish_s: self.publish_s,
         })
     }
 
@@ -430,7 +440,9 @@ impl DiscService {
 
     /// One training step, and the publish / report / checkpoint it may be due for.
     fn train(&mut self, io: &mut dyn DiscIo, start: Instant) -> Result<(), DiscError> {
+        let t = Instant::now();
         let m = self.disc.train_step_at(self.lr())?;
+        self.train_s += t.elapsed().as_secs_f64();
         self.credit = self.credit.saturating_sub(self.samples_per_step());
         self.train_steps += 1;
         self.window.add(&m);
@@ -458,8 +470,10 @@ impl DiscService {
     }
 
     fn publish(&mut self, io: &mut dyn DiscIo) -> Result<(), DiscError> {
+        let t = Instant::now();
         let snap = self.disc.snapshot(io.header())?;
         io.publish(snap)?;
+        self.publish_s += t.elapsed().as_secs_f64();
         self.publishes += 1;
         self.last_published = Some(self.disc.version());
         Ok(())

@@ -60,10 +60,10 @@ pub use reward_composer::{
     RewardComposer, RewardConfig, RewardSettings, RewardStats, SUCCESS_WINDOW,
 };
 pub use loss::{normalize_advantages, ppo_loss, LossCoefs, LossInputs, LossParts};
-pub use ppo::{Ppo, UpdateMetrics};
+pub use ppo::{Ppo, UpdateMetrics, UpdateTimes};
 pub use reward::{compose, softplus, IlSchedule, Psi, RewardKind, RewardParts};
 pub use reward_scale::RewardScaler;
 pub use service::{
-    BcPlan, Incoming, LagStats, LearnerIo, LearnerService, ServiceConfig, ServiceSummary,
+    BcPlan, Incoming, LagStats, LearnerIo, LearnerProfile, LearnerService, ServiceConfig, ServiceSummary,
     UpdateReport,
 };

@@ -57,6 +57,34 @@ pub struct UpdateMetrics {
     pub epochs: usize,
     /// Wall time of the update.
     pub update_seconds: f64,
+    /// Where that time went.
+    pub times: UpdateTimes,
+}
+
+/// Where one update's wall time went, in seconds (one thread: the learner's).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
+pub struct UpdateTimes {
+    /// The observation normalizer, the values of the batch, GAE and the batch's tensors.
+    pub prep_s: f64,
+    /// Each epoch's shuffle and the minibatches' advantage normalization.
+    pub shuffle_s: f64,
+    /// The forward passes of policy and value and the loss.
+    pub forward_s: f64,
+    /// Backpropagation of the loss.
+    pub backward_s: f64,
+    /// Gradient norm, clipping and the Adam step.
+    pub optimizer_s: f64,
+}
+
+impl UpdateTimes {
+    /// Adds `other`'s seconds to these.
+    pub fn add(&mut self, other: &UpdateTimes) {
+        self.prep_s += other.prep_s;
+        self.shuffle_s += other.shuffle_s;
+        self.forward_s += other.forward_s;
+        self.backward_s += other.backward_s;
+        self.optimizer_s += other.optimizer_s;
+    }
 }
 
 /// The PPO learner.
@@ -203,8 +231,10 @@ impl Ppo {
             obs_norm: &obs_norm,
         };
         let batch = prep.build(fragments, rewards, n, &mut scaler)?;
+        let prep_s = start.elapsed().as_secs_f64();
         let lr = self.cfg.learning_rate_at(progress);
         let mut metrics = self.optimize(&batch, lr)?;
+        metrics.times.prep_s = prep_s;
         metrics.explained_variance = batch.explained_variance;
         self.obs_norm = obs_norm;
         self.reward_scaler = scaler;
@@ -224,7 +254,15 @@ impl Ppo {
         rng.set_stream(self.version);
         let mut sums = [0.0f64; 6];
         let (mut steps, mut epochs) = (0usize, 0usize);
+        let mut times = UpdateTimes::default();
+        let lap = |t: &mut Instant| {
+            let now = Instant::now();
+            let s = now.duration_since(*t).as_secs_f64();
+            *t = now;
+            s
+        };
         for epoch in 0..self.cfg.update_epochs {
+            let mut t = Instant::now();
             let perm = permutation(n, &mut rng);
             let mut adv: Vec<f32> = perm.iter().map(|&i| b.advantages[i as usize]).collect();
             if self.cfg.norm_adv {
@@ -240,9 +278,10 @@ impl Ppo {
             let adv =
                 Tensor::from_vec(adv, n, &Device::Cpu).map_err(ctx("building the advantages"))?;
             let mut epoch_kl = 0.0f64;
+            times.shuffle_s += lap(&mut t);
             for (mb, r) in ranges.iter().enumerate() {
                 let cut = |t: &Tensor| t.narrow(0, r.start, r.len());
-                let step = || -> candle_core::Result<_> {
+                let forward = || -> candle_core::Result<_> {
                     let (obs, act) = (cut(&obs)?, cut(&act)?);
                     let new_logp = self.policy.log_prob(&obs, &act)?;
                     let new_values = self.value.forward(&obs)?;
@@ -256,11 +295,12 @@ impl Ppo {
                         returns: &cut(&returns)?,
                         entropy: &entropy,
                     };
-                    let parts = ppo_loss(&inputs, &coefs)?;
-                    let grads = parts.total.backward()?;
-                    Ok((parts, grads))
+                    ppo_loss(&inputs, &coefs)
                 };
-                let (parts, grads) = step().map_err(ctx("computing a minibatch loss"))?;
+                let parts = forward().map_err(ctx("computing a minibatch loss"))?;
+                times.forward_s += lap(&mut t);
+                let grads = parts.total.backward().map_err(ctx("computing a minibatch loss"))?;
+                times.backward_s += lap(&mut t);
                 let nonfinite = |what| LearnerError::NonFinite {
                     what,
                     epoch,
@@ -275,6 +315,7 @@ impl Ppo {
                     }
                     other => other?,
                 };
+                times.optimizer_s += lap(&mut t);
                 for (s, x) in sums.iter_mut().zip([
                     parts.pg,
                     parts.v,
@@ -307,6 +348,7 @@ impl Ppo {
             samples: n,
             epochs,
             update_seconds: 0.0,
+            times,
         })
     }
 }

@@ -5,7 +5,7 @@
 //! Transport-agnostic: all I/O goes through [`LearnerIo`].
 
 use crate::reward_composer::{RewardComposer, RewardConfig, RewardStats};
-use crate::{Bc, BcConfig, BcMetrics, LearnerError, Ppo, UpdateMetrics};
+use crate::{Bc, BcConfig, BcMetrics, LearnerError, Ppo, UpdateMetrics, UpdateTimes};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -146,6 +146,28 @@ pub struct ServiceSummary {
     pub versions_skipped: u64,
     /// Whether the run stopped for lack of input.
     pub idle_stop: bool,
+    /// Where the learner's wall time went.
+    pub profile: LearnerProfile,
+}
+
+/// Where a learner's wall time went, in seconds: what `trgail bench train` reports to show
+/// what bounds the run.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct LearnerProfile {
+    /// Waiting for rollout fragments (and taking them off the transport).
+    pub wait_s: f64,
+    /// Composing the rewards of update batches: scoring them with the discriminator.
+    pub reward_s: f64,
+    /// PPO updates, in all.
+    pub update_s: f64,
+    /// The updates' time by phase.
+    pub update: UpdateTimes,
+    /// Samples × epochs the updates went through (their throughput's numerator).
+    pub sample_epochs: u64,
+    /// Publishing snapshots (serializing the policy and sending it).
+    pub publish_s: f64,
+    /// Reporting metrics and writing checkpoints.
+    pub report_s: f64,
 }
 
 /// The file in the checkpoint directory holding the last published policy version.
@@ -181,6 +203,7 @@ struct RunState {
     updates: u64,
     last_input: Instant,
     idle_stop: bool,
+    profile: LearnerProfile,
 }
 
 impl LearnerService {
@@ -212,6 +235,7 @@ impl LearnerService {
             updates: 0,
             last_input: Instant::now(),
             idle_stop: false,
+            profile: LearnerProfile::default(),
         };
         let bc_only = match self.cfg.bc.take() {
             Some(plan) => {
@@ -237,6 +261,7 @@ impl LearnerService {
             versions_skipped: self.versions_skipped,
             fragments_by_actor: self.used.clone(),
             idle_stop: st.idle_stop,
+            profile: st.profile,
         })
     }
 
@@ -246,7 +271,9 @@ impl LearnerService {
         let mut pending: Vec<RolloutFragment> = Vec::new();
         let mut samples = 0usize;
         while self.ppo.env_steps() < self.cfg.total_steps && !stop.load(Ordering::Relaxed) {
+            let t = Instant::now();
             let next = self.next_fragment(io, st);
+            st.profile.wait_s += t.elapsed().as_secs_f64();
             if std::mem::take(&mut self.republish) {
                 self.publish(io)?;
             }
@@ -272,11 +299,15 @@ impl LearnerService {
     /// Publishes, reports and checkpoints after an update.
     fn after_update(&mut self, io: &mut dyn LearnerIo, report: &UpdateReport, st: &mut RunState) -> Result<(), LearnerError> {
         st.updates += 1;
+        let t = Instant::now();
         self.publish(io)?;
+        let published = Instant::now();
+        st.profile.publish_s += published.duration_since(t).as_secs_f64();
         io.report(report);
         if self.cfg.checkpoint_every > 0 && st.updates.is_multiple_of(self.cfg.checkpoint_every) {
             self.checkpoint()?;
         }
+        st.profile.report_s += published.elapsed().as_secs_f64();
         Ok(())
     }
 
@@ -454,7 +485,7 @@ impl LearnerService {
         self.republish = true;
     }
 
-    fn update(&mut self, batch: &[RolloutFragment], st: &RunState) -> Result<UpdateReport, LearnerError> {
+    fn update(&mut self, batch: &[RolloutFragment], st: &mut RunState) -> Result<UpdateReport, LearnerError> {
         let version = self.ppo.version();
         let lags: Vec<u64> = batch.iter().map(|f| version - f.policy_version).collect();
         let lag = LagStats {
@@ -467,9 +498,14 @@ impl LearnerService {
             *self.used.entry(f.header.sender.clone()).or_insert(0) += 1;
         }
         let progress = ((self.ppo.env_steps() + n as u64) as f64 / self.cfg.total_steps.max(1) as f64).min(1.0);
+        let t = Instant::now();
         let (rewards, stats) = self.composer.rewards(batch, progress)?;
+        st.profile.reward_s += t.elapsed().as_secs_f64();
         self.ppo.add_env_steps(n as u64);
         let ppo = self.ppo.update(batch, &rewards, progress)?;
+        st.profile.update_s += ppo.update_seconds;
+        st.profile.update.add(&ppo.times);
+        st.profile.sample_epochs += (ppo.samples * ppo.epochs) as u64;
         Ok(self.report(Some(ppo), None, stats, lag, st))
     }
 

@@ -25,14 +25,10 @@ fn learner() -> Ppo {
     Ppo::new(cfg.clone(), cfg.net_spec(2, 2)).unwrap()
 }
 
+/// Equal but for the timings.
 fn same(a: &UpdateMetrics, b: &UpdateMetrics) -> bool {
-    UpdateMetrics {
-        update_seconds: 0.0,
-        ..a.clone()
-    } == UpdateMetrics {
-        update_seconds: 0.0,
-        ..b.clone()
-    }
+    let untimed = |m: &UpdateMetrics| UpdateMetrics { update_seconds: 0.0, times: Default::default(), ..m.clone() };
+    untimed(a) == untimed(b)
 }
 
 #[test]

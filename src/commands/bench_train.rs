@@ -11,15 +11,20 @@
 //! - with `--algo trgail|gail|bc+ppo`: the same end-to-end run with `--algo ppo` as the
 //!   baseline, and `ratio_vs_ppo` (the discriminator must not be the bottleneck).
 //!
-//! The JSON also shows where the time went: the learner's update seconds and
-//! the actors' inference / env stepping / publishing / waiting seconds.
+//! The JSON also shows where the time went (`profile`): the learner's wall seconds by phase
+//! (waiting for fragments, scoring them with D, the update's prep / shuffle / forward /
+//! backward / optimizer, publishing, reporting), the actors' inference / env stepping /
+//! publishing / waiting seconds, the discriminator's training and publishing, and every
+//! role's CPU seconds against the process's. `roofline` sets the update's GFLOP/s against
+//! candle's matrix multiply on the same shapes, measured in the same run.
 
 use super::print_json;
 use crate::run::embedded::train_embedded;
 use crate::run::{RunContext, Timeouts};
 use crate::cli::BenchTrainArgs;
 use crate::config::{Algo, TrainConfig};
-use serde_json::json;
+use crate::run::cpu::process_cpu_s;
+use serde_json::{json, Value};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -53,8 +58,6 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
     let pure = pure_env_steps_per_s(&cfg, args.seconds)?;
     let summary = timed_run(&cfg, &run_dir, args.seconds)?;
     let e2e = summary["env_steps_per_s"].as_f64().unwrap_or(0.0);
-    let update_s = update_seconds(&run_dir.join("metrics.csv"));
-    let wall = summary["wall_s"].as_f64().unwrap_or(0.0);
     let baseline = if cfg.algo == Algo::Ppo {
         None
     } else {
@@ -62,7 +65,9 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
         let s = timed_run(&ppo_cfg, &run_dir.join("ppo-baseline"), args.seconds)?;
         Some(s["env_steps_per_s"].as_f64().unwrap_or(0.0))
     };
-    let disc = &summary["discriminator"];
+    let spec = NetSpec { obs_dim: OBS_DIM as u32, act_dim: ACT_DIM as u32, hidden: cfg.ppo.hidden.clone(), ..NetSpec::default() };
+    let rows = cfg.samples_per_update().div_ceil(cfg.ppo.num_minibatches.max(1));
+    let gemm = super::roofline::gemm_gflops(&spec, rows, 2.0)?;
     let mut v = json!({
         "task": args.task.name(),
         "algo": cfg.algo.name(),
@@ -76,13 +81,8 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
         "ratio": e2e / pure,
         "env_steps": summary["env_steps"],
         "updates": summary["updates"],
-        "profile": {
-            "learner_wall_s": wall,
-            "learner_update_s": update_s,
-            "learner_update_share": update_s / wall.max(1e-9),
-            "actors": summary["actors"],
-            "discriminator": disc,
-        },
+        "profile": profile(&summary),
+        "roofline": roofline(&summary["profile"], &spec, rows, gemm),
     });
     if let Some(ppo) = baseline {
         v["ppo_env_steps_per_s"] = json!(ppo);
@@ -95,7 +95,62 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The embedded training of `cfg`, stopped after `seconds`.
+/// Where the run's time went: the learner's wall time by phase, the actors' and the
+/// discriminator's own figures, and the CPU seconds of every role's thread against the
+/// process's (the rest: zenoh's threads, decoding in subscriber callbacks).
+fn profile(summary: &Value) -> Value {
+    let cpu = |v: &Value| v["cpu_s"].as_f64().unwrap_or(0.0);
+    let process = summary["process_cpu_s"].as_f64().unwrap_or(f64::NAN);
+    let actors: f64 = summary["actors"].as_array().map_or(0.0, |a| a.iter().map(cpu).sum());
+    let roles = [
+        ("learner", cpu(summary)),
+        ("actors", actors),
+        ("discriminator", cpu(&summary["discriminator"])),
+        ("expert_stream", cpu(&summary["expert_stream"])),
+        ("recorder", cpu(&summary["log"])),
+    ];
+    let mut cpu_s = serde_json::Map::new();
+    cpu_s.insert("process".into(), json!(process));
+    for (name, s) in roles {
+        cpu_s.insert(name.into(), json!(s));
+    }
+    cpu_s.insert("other_threads".into(), json!(process - roles.iter().map(|r| r.1).sum::<f64>()));
+    let learner = &summary["profile"];
+    let wall = summary["wall_s"].as_f64().unwrap_or(f64::NAN);
+    // The discriminator's share: its own training thread, and the learner scoring batches.
+    let disc_cpu = cpu(&summary["discriminator"]) + learner["reward_s"].as_f64().unwrap_or(0.0);
+    json!({
+        "learner_wall_s": wall,
+        "learner": learner,
+        "learner_update_share": learner["update_s"].as_f64().unwrap_or(0.0) / wall.max(1e-9),
+        "cpu_s": cpu_s,
+        "discriminator_cpu_share": disc_cpu / process.max(1e-9),
+        "actors": summary["actors"],
+        "discriminator": summary["discriminator"],
+    })
+}
+
+/// The update's throughput against candle's GEMM on the same shapes (`gemm` GFLOP/s).
+fn roofline(learner: &Value, spec: &NetSpec, rows: usize, gemm: f64) -> Value {
+    let f = |k: &str| learner[k].as_f64().unwrap_or(0.0);
+    let t = &learner["update"];
+    let fb = t["forward_s"].as_f64().unwrap_or(0.0) + t["backward_s"].as_f64().unwrap_or(0.0);
+    let sample_epochs = f("sample_epochs");
+    let flops = sample_epochs * super::roofline::update_flops_per_sample_epoch(spec);
+    let update_gflops = flops / f("update_s").max(1e-9) / 1e9;
+    json!({
+        "minibatch_rows": rows,
+        "flops_per_sample_epoch": super::roofline::update_flops_per_sample_epoch(spec),
+        "sample_epochs_per_update_s": sample_epochs / f("update_s").max(1e-9),
+        "update_gflops": update_gflops,
+        "forward_backward_gflops": flops / fb.max(1e-9) / 1e9,
+        "gemm_gflops": gemm,
+        "update_fraction_of_gemm": update_gflops / gemm.max(1e-9),
+    })
+}
+
+/// The embedded training of `cfg`, stopped after `seconds`; its summary gets the process's
+/// CPU seconds over the run as `process_cpu_s`.
 fn timed_run(cfg: &TrainConfig, run_dir: &std::path::Path, seconds: f64) -> anyhow::Result<serde_json::Value> {
     let stop = Arc::new(AtomicBool::new(false));
     let timer = {
@@ -106,18 +161,11 @@ fn timed_run(cfg: &TrainConfig, run_dir: &std::path::Path, seconds: f64) -> anyh
         })
     };
     let ctx = RunContext::new(cfg.clone(), run_dir, Timeouts::embedded())?;
-    let summary = train_embedded(&ctx, None, false, stop)?;
+    let cpu = process_cpu_s();
+    let mut summary = train_embedded(&ctx, None, false, stop)?;
+    summary["process_cpu_s"] = json!(process_cpu_s() - cpu);
     let _ = timer.join();
     Ok(summary)
-}
-
-/// Sum of the learner's update seconds (the `update_s` column of metrics.csv).
-fn update_seconds(csv: &std::path::Path) -> f64 {
-    let Ok(text) = std::fs::read_to_string(csv) else { return f64::NAN };
-    let mut lines = text.lines();
-    let Some(header) = lines.next() else { return f64::NAN };
-    let Some(col) = header.split(',').position(|h| h == "update_s") else { return f64::NAN };
-    lines.filter_map(|l| l.split(',').nth(col)?.parse::<f64>().ok()).sum()
 }
 
 /// The actors' envs with policy inference only: `cfg.actors` threads, `seconds` long.

@@ -3,6 +3,7 @@
 mod bench_env;
 mod bench_record;
 mod bench_train;
+mod roofline;
 mod certs;
 mod env;
 pub mod experiment;

@@ -179,7 +179,9 @@ impl Role for LearnerRole {
     /// Trains until the step budget is used (or `stop`), then evaluates the
     /// final and best policies and writes the run's files. Returns summary.json's content.
     fn run(mut self, stop: Arc<AtomicBool>) -> anyhow::Result<serde_json::Value> {
+        let cpu = super::cpu::thread_cpu_s();
         let summary = self.service.run(&mut self.link, &stop)?;
+        let cpu_s = super::cpu::thread_cpu_s() - cpu;
         self.actors.ended.store(true, Ordering::Relaxed);
         // The helpers stop now (the evaluation below needs none of them) and exit with success.
         if let Ok(key) = self.bus.keys().status("learner") {
@@ -232,6 +234,8 @@ impl Role for LearnerRole {
             "idle_stop": summary.idle_stop,
             "actors_seen": self.actors.seen(),
             "fragments_by_actor": summary.fragments_by_actor,
+            "profile": summary.profile,
+            "cpu_s": cpu_s,
         });
         std::fs::write(self.run_dir.join("summary.json"), serde_json::to_string_pretty(&out)?)
             .with_context(|| format!("write {}/summary.json", self.run_dir.display()))?;

@@ -22,11 +22,13 @@ pub struct Running {
     handle: JoinHandle<anyhow::Result<serde_json::Value>>,
 }
 
-/// Runs `role` on a thread named `name` until `stop` is set (or its own end).
+/// Runs `role` on a thread named `name` until `stop` is set (or its own end); an object
+/// summary gets the thread's CPU seconds as `cpu_s`.
 pub fn spawn<R: Role>(name: &str, role: R, stop: Arc<AtomicBool>) -> anyhow::Result<Running> {
     let handle = std::thread::Builder::new().name(name.to_string()).spawn(move || {
+        let cpu = super::cpu::thread_cpu_s();
         let summary = role.run(stop)?;
-        Ok(serde_json::to_value(summary)?)
+        Ok(super::cpu::with_thread_cpu(serde_json::to_value(summary)?, cpu))
     })?;
     Ok(Running { name: name.to_string(), handle })
 }

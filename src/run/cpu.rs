@@ -1,0 +1,57 @@
+//! CPU seconds of the calling thread and of the whole process (Linux clocks): what each role
+//! of a run burned, beside its wall time, in summary.json and `trgail bench train`.
+
+/// CPU seconds the calling thread has used so far (NaN if the clock is unavailable).
+pub fn thread_cpu_s() -> f64 {
+    clock_s(libc::CLOCK_THREAD_CPUTIME_ID)
+}
+
+/// CPU seconds every thread of this process has used so far (NaN if unavailable).
+pub fn process_cpu_s() -> f64 {
+    clock_s(libc::CLOCK_PROCESS_CPUTIME_ID)
+}
+
+fn clock_s(id: libc::clockid_t) -> f64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid, writable timespec for the duration of the call.
+    let rc = unsafe { libc::clock_gettime(id, &mut ts) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
+/// Adds `cpu_s` (the CPU seconds since `since`, on this thread) to a role's summary when
+/// it is a JSON object.
+pub fn with_thread_cpu(mut summary: serde_json::Value, since: f64) -> serde_json::Value {
+    if let Some(o) = summary.as_object_mut() {
+        o.insert("cpu_s".into(), serde_json::json!(thread_cpu_s() - since));
+    }
+    summary
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_busy_thread_counts_its_own_cpu_and_the_process_counts_all() {
+        let (t0, p0) = (thread_cpu_s(), process_cpu_s());
+        let mut x = 0u64;
+        let start = std::time::Instant::now();
+        while start.elapsed().as_millis() < 50 {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+        }
+        std::hint::black_box(x);
+        let (t, p) = (thread_cpu_s() - t0, process_cpu_s() - p0);
+        assert!(t > 0.03 && t < 1.0, "{t}");
+        assert!(p >= t * 0.99, "{p} < {t}");
+        // Sleeping costs no CPU.
+        let t1 = thread_cpu_s();
+        std::thread::sleep(std::time::Duration::from_millis(30));
+        assert!(thread_cpu_s() - t1 < 0.01);
+        let v = with_thread_cpu(serde_json::json!({"a": 1}), t1);
+        assert!(v["cpu_s"].as_f64().unwrap() >= 0.0);
+        assert_eq!(with_thread_cpu(serde_json::json!(3), t1), serde_json::json!(3));
+    }
+}
