@@ -95,14 +95,16 @@ pub fn done_flags(f: &RolloutFragment) -> Vec<bool> {
 /// The flat batch of an update, as tensors: `obs` [N, obs] (normalized), `actions` [N, act],
 /// the rest [N].
 pub(crate) struct Batch {
+    /// Normalized observations [n, obs_dim]: the networks' input.
     pub obs: Tensor,
-    pub actions: Tensor,
+    /// The rest on the host, where the loss is computed. Actions, [n × act_dim] row-major.
+    pub actions: Vec<f32>,
     /// The behaviour policy's recorded log-probs.
-    pub logp: Tensor,
+    pub logp: Vec<f32>,
     /// V(s) before the update.
-    pub values: Tensor,
-    pub returns: Tensor,
-    /// On the host: normalized per minibatch after each shuffle.
+    pub values: Vec<f32>,
+    pub returns: Vec<f32>,
+    /// Normalized per minibatch after each shuffle.
     pub advantages: Vec<f32>,
     /// Of `values` against `returns`.
     pub explained_variance: f64,
@@ -181,14 +183,12 @@ impl BatchPrep<'_> {
         }
         let explained_variance = explained_variance(values, &returns);
         let obs = x.narrow(0, 0, n).map_err(ctx("slicing the observations"))?;
-        let vec1 = |v: Vec<f32>| Tensor::from_vec(v, n, &Device::Cpu);
         let batch = Batch {
             obs,
-            actions: Tensor::from_vec(actions, (n, ad), &Device::Cpu)
-                .map_err(ctx("building the actions"))?,
-            logp: vec1(logp).map_err(ctx("building the log-probs"))?,
-            values: vec1(values.to_vec()).map_err(ctx("building the values"))?,
-            returns: vec1(returns).map_err(ctx("building the returns"))?,
+            actions,
+            logp,
+            values: values.to_vec(),
+            returns,
             advantages,
             explained_variance,
         };
@@ -201,6 +201,16 @@ pub fn permutation<R: Rng + ?Sized>(n: usize, rng: &mut R) -> Vec<u32> {
     let mut p: Vec<u32> = (0..n as u32).collect();
     p.shuffle(rng);
     p
+}
+
+/// The rows of `values` (rows of `width`) in the order of `perm`.
+pub(crate) fn gather_rows(values: &[f32], width: usize, perm: &[u32]) -> Vec<f32> {
+    let mut out = Vec::with_capacity(perm.len() * width);
+    for &i in perm {
+        let i = i as usize * width;
+        out.extend_from_slice(&values[i..i + width]);
+    }
+    out
 }
 
 /// `count` contiguous ranges covering `0..n`, sizes differing by at most one (empty ones

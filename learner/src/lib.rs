@@ -11,7 +11,7 @@
 //!        ▼  Ppo::update (ppo.rs)
 //!  ObsNormalizer.update(obs) ─► RewardScaler.scale (per sender stream)
 //!        ─► V(s), V(s') with the value net ─► gae() per fragment ─► one flat batch
-//!        ─► epochs × minibatches: ppo_loss() ─► backward ─► Adam (global-norm clip)
+//!        ─► epochs × minibatches: forward ─► ppo_loss_direct() ─► backward ─► Adam (global-norm clip)
 //!        ▼
 //!  Ppo::snapshot ─► PolicySnapshot { version, spec, weights, obs_norm } ─► actors
 //!  Ppo::save_checkpoint / load_checkpoint ─► <dir>/{policy,value,optimizer}.safetensors, meta.json
@@ -59,7 +59,7 @@ pub use gae::{gae, Advantages, Block};
 pub use reward_composer::{
     RewardComposer, RewardConfig, RewardSettings, RewardStats, SUCCESS_WINDOW,
 };
-pub use loss::{normalize_advantages, ppo_loss, LossCoefs, LossInputs, LossParts};
+pub use loss::{normalize_advantages, ppo_loss, ppo_loss_direct, LossCoefs, LossGrads, LossInputs, LossParts, LossSlices};
 pub use ppo::{Ppo, UpdateMetrics, UpdateTimes};
 pub use reward::{compose, softplus, IlSchedule, Psi, RewardKind, RewardParts};
 pub use reward_scale::RewardScaler;

@@ -106,6 +106,99 @@ pub fn ppo_loss(x: &LossInputs, c: &LossCoefs) -> candle_core::Result<LossParts>
     })
 }
 
+/// The inputs of [`ppo_loss_direct`]: [`LossInputs`] as plain slices of B values.
+#[derive(Debug, Clone, Copy)]
+pub struct LossSlices<'a> {
+    /// log π_θ(a | s) under the parameters being optimized.
+    pub new_logp: &'a [f32],
+    /// The behaviour policy's recorded log π(a | s).
+    pub old_logp: &'a [f32],
+    /// Advantages (already normalized, if that is wanted).
+    pub advantages: &'a [f32],
+    /// V_θ(s).
+    pub new_values: &'a [f32],
+    /// V(s) before the update.
+    pub old_values: &'a [f32],
+    /// Value targets.
+    pub returns: &'a [f32],
+    /// Policy entropy (a scalar).
+    pub entropy: f32,
+}
+
+/// [`ppo_loss`]'s numbers and the gradient of its total with respect to the new
+/// log-probabilities and values (the entropy's term, −ent_coef per entropy unit, is the
+/// caller's to apply: it depends on the policy's parameterisation).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LossGrads {
+    /// `pg − ent_coef · entropy + vf_coef · v`.
+    pub total: f32,
+    /// Clipped surrogate policy loss.
+    pub pg: f32,
+    /// (Clipped) value loss, with the ½.
+    pub v: f32,
+    /// The entropy.
+    pub entropy: f32,
+    /// `mean((ratio − 1) − log ratio)`.
+    pub approx_kl: f32,
+    /// Fraction of samples with `|ratio − 1| > clip_coef`.
+    pub clipfrac: f32,
+    /// ∂ total / ∂ new_logp.
+    pub d_logp: Vec<f32>,
+    /// ∂ total / ∂ new_values.
+    pub d_values: Vec<f32>,
+}
+
+/// The PPO loss of a minibatch computed directly, with its gradient (the learner's hot
+/// path: no autograd graph for the loss). The same function as [`ppo_loss`], with its
+/// subgradients: where the unclipped term of a `max` ties the clipped one, the gradient is
+/// the unclipped term's; a clipped term that wins outright is saturated, so contributes 0.
+pub fn ppo_loss_direct(x: &LossSlices, c: &LossCoefs) -> LossGrads {
+    let n = x.new_logp.len();
+    let inv_n = 1.0 / n.max(1) as f64;
+    let eps = c.clip_coef;
+    let (mut pg, mut v) = (0.0f64, 0.0f64);
+    let mut d_logp = vec![0.0f32; n];
+    let mut d_values = vec![0.0f32; n];
+    let mut logratio = Vec::with_capacity(n);
+    for i in 0..n {
+        let lr = f64::from(x.new_logp[i]) - f64::from(x.old_logp[i]);
+        logratio.push(lr as f32);
+        let ratio = lr.exp();
+        let neg_adv = -f64::from(x.advantages[i]);
+        let (unclipped, clipped) = (neg_adv * ratio, neg_adv * ratio.clamp(1.0 - eps, 1.0 + eps));
+        if unclipped >= clipped {
+            pg += unclipped;
+            d_logp[i] = (neg_adv * ratio * inv_n) as f32;
+        } else {
+            pg += clipped;
+        }
+        let (nv, ov, ret) = (f64::from(x.new_values[i]), f64::from(x.old_values[i]), f64::from(x.returns[i]));
+        let u = (nv - ret).powi(2);
+        // An unsaturated clip gives the unclipped term itself (computed so, no rounding tie).
+        let change = nv - ov;
+        let k = if c.clip_vloss && change.abs() > eps { (ov + change.clamp(-eps, eps) - ret).powi(2) } else { u };
+        if u >= k {
+            v += u;
+            d_values[i] = (c.vf_coef * (nv - ret) * inv_n) as f32;
+        } else {
+            v += k;
+        }
+    }
+    let (pg, v) = (pg * inv_n, 0.5 * v * inv_n);
+    let stats = RatioStats::of(&logratio, eps);
+    let entropy = f64::from(x.entropy);
+    LossGrads {
+        total: (pg - c.ent_coef * entropy + c.vf_coef * v) as f32,
+        pg: pg as f32,
+        v: v as f32,
+        entropy: x.entropy,
+        approx_kl: stats.approx_kl,
+        clipfrac: stats.clipfrac,
+        d_logp,
+        d_values,
+    }
+}
+
 /// The no-gradient diagnostics of the ratio.
 struct RatioStats {
     approx_kl: f32,
@@ -252,6 +345,40 @@ mod tests {
         let gv = g(&c.new_values);
         for (a, b) in gv.iter().zip([-0.1125, 0.1875, 0.0, 0.0]) {
             close(*a, b);
+        }
+    }
+
+    #[test]
+    fn the_direct_loss_and_its_gradients_match_autograd() {
+        let c = case();
+        let vec = |t: &Tensor| t.to_vec1::<f32>().unwrap();
+        let (new_logp, new_values) = (vec(c.new_logp.as_tensor()), vec(c.new_values.as_tensor()));
+        for coefs in [COEFS, LossCoefs { clip_vloss: false, ..COEFS }] {
+            let p = loss(&c, coefs);
+            let d = ppo_loss_direct(
+                &LossSlices {
+                    new_logp: &new_logp,
+                    old_logp: &vec(&c.old_logp),
+                    advantages: &vec(&c.adv),
+                    new_values: &new_values,
+                    old_values: &vec(&c.old_values),
+                    returns: &vec(&c.returns),
+                    entropy: 1.5,
+                },
+                &coefs,
+            );
+            for (a, b) in [(d.pg, p.pg), (d.v, p.v), (d.entropy, p.entropy), (d.approx_kl, p.approx_kl), (d.clipfrac, p.clipfrac)] {
+                close(a, f64::from(b));
+            }
+            close(d.total, f64::from(p.total.to_scalar::<f32>().unwrap()));
+            let grads = p.total.backward().unwrap();
+            let g = |v: &Var| grads.get(v.as_tensor()).unwrap().to_vec1::<f32>().unwrap();
+            for (a, b) in d.d_logp.iter().zip(g(&c.new_logp)) {
+                close(*a, f64::from(b));
+            }
+            for (a, b) in d.d_values.iter().zip(g(&c.new_values)) {
+                close(*a, f64::from(b));
+            }
         }
     }
 

@@ -9,8 +9,11 @@
 //!    normalizer (s' = the successor observation, the final one at an episode end);
 //! 4. GAE per fragment, then one flat batch;
 //! 5. `update_epochs` passes over a fresh shuffle, `num_minibatches` minibatches each:
-//!    [`ppo_loss`] with the recorded behaviour log-probs as the ratio's denominator, backward,
-//!    global-norm clip, Adam.
+//!    the networks' forward pass, then the Gaussian log-probabilities and the loss on the host
+//!    ([`ppo_loss_direct`](crate::ppo_loss_direct), the recorded behaviour log-probs as the
+//!    ratio's denominator) with their gradients, which backpropagation takes through the
+//!    networks; global-norm clip, Adam. [`ppo_loss`](crate::ppo_loss) is the same loss
+//!    through autograd, and the tests hold the two equal.
 //!
 //! The policy is trained on inputs normalized by the updated normalizer, the same one its
 //! snapshot carries, so what is trained is what actors run.
@@ -22,14 +25,14 @@ use candle_nn::VarMap;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use trgail_nets::{varmap_to_bytes, Adam, NetError, ObsNormalizer, PolicyNet, ValueNet};
+use trgail_nets::{gaussian, varmap_to_bytes, Adam, NetError, ObsNormalizer, PolicyNet, ValueNet};
 use trgail_proto::NetSpec;
 use trgail_proto::{Header, PolicySnapshot, RolloutFragment};
 
-use crate::batch::{check_fragments, minibatch_ranges, permutation, Batch, BatchPrep};
+use crate::batch::{check_fragments, gather_rows, minibatch_ranges, permutation, Batch, BatchPrep};
 use crate::config::PpoConfig;
 use crate::error::LearnerError;
-use crate::loss::{normalize_advantages, ppo_loss, LossCoefs, LossInputs};
+use crate::loss::{normalize_advantages, ppo_loss_direct, LossCoefs, LossSlices};
 use crate::reward_scale::RewardScaler;
 
 /// What one update did; losses and diagnostics are means over its minibatches.
@@ -261,46 +264,50 @@ impl Ppo {
             *t = now;
             s
         };
+        let ad = self.spec.act_dim as usize;
         for epoch in 0..self.cfg.update_epochs {
             let mut t = Instant::now();
             let perm = permutation(n, &mut rng);
-            let mut adv: Vec<f32> = perm.iter().map(|&i| b.advantages[i as usize]).collect();
+            let mut adv = gather_rows(&b.advantages, 1, &perm);
             if self.cfg.norm_adv {
                 for r in &ranges {
                     normalize_advantages(&mut adv[r.clone()]);
                 }
             }
+            let (act, logp) = (gather_rows(&b.actions, ad, &perm), gather_rows(&b.logp, 1, &perm));
+            let (values, returns) = (gather_rows(&b.values, 1, &perm), gather_rows(&b.returns, 1, &perm));
             let idx =
                 Tensor::from_vec(perm, n, &Device::Cpu).map_err(ctx("building the shuffle"))?;
-            let shuffled = |t: &Tensor| t.index_select(&idx, 0).map_err(ctx("shuffling the batch"));
-            let (obs, act, logp) = (shuffled(&b.obs)?, shuffled(&b.actions)?, shuffled(&b.logp)?);
-            let (values, returns) = (shuffled(&b.values)?, shuffled(&b.returns)?);
-            let adv =
-                Tensor::from_vec(adv, n, &Device::Cpu).map_err(ctx("building the advantages"))?;
+            let obs = b.obs.index_select(&idx, 0).map_err(ctx("shuffling the batch"))?;
             let mut epoch_kl = 0.0f64;
             times.shuffle_s += lap(&mut t);
             for (mb, r) in ranges.iter().enumerate() {
-                let cut = |t: &Tensor| t.narrow(0, r.start, r.len());
+                // Forward through the networks; the Gaussian and the loss on the host, with
+                // their gradient, which backpropagation then takes through the networks.
+                let obs = obs.narrow(0, r.start, r.len()).map_err(ctx("slicing a minibatch"))?;
                 let forward = || -> candle_core::Result<_> {
-                    let (obs, act) = (cut(&obs)?, cut(&act)?);
-                    let new_logp = self.policy.log_prob(&obs, &act)?;
+                    let mean = self.policy.mean(&obs)?;
                     let new_values = self.value.forward(&obs)?;
-                    let entropy = self.policy.entropy()?;
-                    let inputs = LossInputs {
-                        new_logp: &new_logp,
-                        old_logp: &cut(&logp)?,
-                        advantages: &cut(&adv)?,
-                        new_values: &new_values,
-                        old_values: &cut(&values)?,
-                        returns: &cut(&returns)?,
-                        entropy: &entropy,
-                    };
-                    ppo_loss(&inputs, &coefs)
+                    let host = (mean.flatten_all()?.to_vec1::<f32>()?, new_values.to_vec1::<f32>()?, self.policy.log_std().to_vec1::<f32>()?);
+                    Ok((mean, new_values, host))
                 };
-                let parts = forward().map_err(ctx("computing a minibatch loss"))?;
+                let (mean, new_values, (mean_h, values_h, log_std)) =
+                    forward().map_err(ctx("computing a minibatch loss"))?;
+                let act = &act[r.start * ad..r.end * ad];
+                let new_logp = gaussian::log_prob_rows(&mean_h, &log_std, act);
+                let parts = ppo_loss_direct(
+                    &LossSlices {
+                        new_logp: &new_logp,
+                        old_logp: &logp[r.clone()],
+                        advantages: &adv[r.clone()],
+                        new_values: &values_h,
+                        old_values: &values[r.clone()],
+                        returns: &returns[r.clone()],
+                        entropy: gaussian::entropy(&log_std),
+                    },
+                    &coefs,
+                );
                 times.forward_s += lap(&mut t);
-                let grads = parts.total.backward().map_err(ctx("computing a minibatch loss"))?;
-                times.backward_s += lap(&mut t);
                 let nonfinite = |what| LearnerError::NonFinite {
                     what,
                     epoch,
@@ -309,6 +316,20 @@ impl Ppo {
                 if !(parts.pg.is_finite() && parts.v.is_finite()) {
                     return Err(nonfinite("loss"));
                 }
+                let (d_mean, mut d_log_std) = gaussian::log_prob_backward(&mean_h, &log_std, act, &parts.d_logp);
+                // The entropy bonus: total has −ent_coef · Σ_j (s_j + const).
+                for d in &mut d_log_std {
+                    *d -= coefs.ent_coef as f32;
+                }
+                let backward = || -> candle_core::Result<_> {
+                    let dev = &Device::Cpu;
+                    let dot = |x: &Tensor, g: Vec<f32>| x.mul(&Tensor::from_vec(g, x.shape(), dev)?)?.sum_all();
+                    let surrogate = ((dot(&mean, d_mean)? + dot(self.policy.log_std(), d_log_std)?)?
+                        + dot(&new_values, parts.d_values.clone())?)?;
+                    surrogate.backward()
+                };
+                let grads = backward().map_err(ctx("computing a minibatch loss"))?;
+                times.backward_s += lap(&mut t);
                 let norm = match self.adam.step(&grads, lr, self.cfg.max_grad_norm) {
                     Err(NetError::NonFiniteGradNorm { .. }) => {
                         return Err(nonfinite("gradient norm"))

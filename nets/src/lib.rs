@@ -22,7 +22,8 @@
 //! - [`Linear`], [`Mlp`]: the candle layers (fused [`linear`] op, [`tanh`] hidden layers) the
 //!   policy, value network and discriminator are made of.
 //! - [`PolicyNet`], [`ValueNet`]: plain structs built from a `VarBuilder` path, with the
-//!   Gaussian helpers [`gaussian_log_prob`] and [`gaussian_entropy`].
+//!   Gaussian helpers [`gaussian_log_prob`] and [`gaussian_entropy`]; [`gaussian`] has the
+//!   same on plain slices with the chain rule through them (the learner's hot path).
 //! - [`linear`]: `x · Wᵀ + b` as one op with a lean backward.
 //! - [`tanh`]: the activation, a fast rational tanh with its own backward (see [`tanh`] for
 //!   why not candle's).
@@ -50,6 +51,7 @@ mod adam;
 pub mod checkpoint;
 mod disc;
 mod error;
+pub mod gaussian;
 mod inference;
 mod init;
 mod layers;
