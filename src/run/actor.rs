@@ -80,9 +80,7 @@ impl ActorRole {
             learner_timeout: ctx.timeouts.learner,
         })
     }
-}
 
-impl ActorRole {
     /// Waits until this actor's session is linked to `peers` others (every session of an
     /// embedded run), at most `timeout`; false if it is not. A fragment published before the
     /// discriminator's or the recorder's session is linked never reaches them, and an actor

@@ -1,6 +1,9 @@
 //! The embedded run (`trgail train`): every role of a run in this process, each with its own
-//! zenoh session, peers on one loopback port, no router: start all, run the learner, stop
+//! zenoh session, peers on one loopback port, no router: start all (each actor once its
+//! session is linked to every other, see [`ActorRole::await_links`]), run the learner, stop
 //! and join the rest.
+//!
+//! [`ActorRole::await_links`]: super::actor::ActorRole::await_links
 
 use super::actor::ActorPlacement;
 use super::{join_all, spawn, Role, RunContext, Running};
