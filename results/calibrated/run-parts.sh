@@ -15,5 +15,6 @@ case $part in
   4|all) run --tasks thrower --trajectories 15 --algos trgail:paper-weighting --seeds 2 ;;&
   5|all) run --tasks thrower --trajectories 15 --algos ppo --seeds 2 ;;&
   6|all) run --tasks thrower --trajectories 15 --algos trgail:adaptive --seeds 2 ;;&
+  7|all) run --tasks striker --trajectories 5,15 --algos trgail --seeds 2 ;;&
   *) ;;
 esac
