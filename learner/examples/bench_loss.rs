@@ -14,7 +14,7 @@ use candle_nn::VarMap;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
-use trgail_learner::{ppo_loss, ppo_loss_direct, LossCoefs, LossInputs, LossSlices, PpoConfig};
+use trgail_learner::{backward_direct, ppo_loss, ppo_loss_direct, HostForward, LossCoefs, LossInputs, LossSlices, PpoConfig};
 use trgail_nets::{gaussian, gaussian_entropy, gaussian_log_prob, PolicyNet, ValueNet};
 
 struct Minibatch {
@@ -70,7 +70,6 @@ fn autograd(p: &PolicyNet, v: &ValueNet, mb: &Minibatch, c: &LossCoefs, vm: &Var
 }
 
 fn direct(p: &PolicyNet, v: &ValueNet, mb: &Minibatch, c: &LossCoefs, vm: &VarMap) -> candle_core::Result<Grads> {
-    let dev = &Device::Cpu;
     let mean = p.mean(&mb.obs)?;
     let new_values = v.forward(&mb.obs)?;
     let (mean_h, values_h, log_std) = (mean.flatten_all()?.to_vec1::<f32>()?, new_values.to_vec1::<f32>()?, p.log_std().to_vec1::<f32>()?);
@@ -87,13 +86,8 @@ fn direct(p: &PolicyNet, v: &ValueNet, mb: &Minibatch, c: &LossCoefs, vm: &VarMa
         },
         c,
     );
-    let (d_mean, mut d_log_std) = gaussian::log_prob_backward(&mean_h, &log_std, &mb.act, &parts.d_logp);
-    for d in &mut d_log_std {
-        *d -= c.ent_coef as f32;
-    }
-    let dot = |x: &Tensor, g: Vec<f32>| x.mul(&Tensor::from_vec(g, x.shape(), dev)?)?.sum_all();
-    let s = ((dot(&mean, d_mean)? + dot(p.log_std(), d_log_std)?)? + dot(&new_values, parts.d_values)?)?;
-    grads_of(vm, &s.backward()?)
+    let host = HostForward { mean: &mean_h, log_std: &log_std, actions: &mb.act };
+    grads_of(vm, &backward_direct(p, &mean, &new_values, &host, &parts, c.ent_coef)?)
 }
 
 /// Median seconds per call of `f` over 7 rounds of `n` calls.

@@ -60,7 +60,7 @@ pub use reward_composer::{
     RewardComposer, RewardConfig, RewardSettings, RewardStats, SUCCESS_WINDOW,
 };
 pub use loss::{normalize_advantages, ppo_loss, ppo_loss_direct, LossCoefs, LossGrads, LossInputs, LossParts, LossSlices};
-pub use ppo::{Ppo, UpdateMetrics, UpdateTimes};
+pub use ppo::{backward_direct, HostForward, Ppo, UpdateMetrics, UpdateTimes};
 pub use reward::{compose, softplus, IlSchedule, Psi, RewardKind, RewardParts};
 pub use reward_scale::RewardScaler;
 pub use service::{

@@ -20,6 +20,7 @@
 
 use std::time::Instant;
 
+use candle_core::backprop::GradStore;
 use candle_core::{Device, Tensor};
 use candle_nn::VarMap;
 use rand::SeedableRng;
@@ -32,7 +33,7 @@ use trgail_proto::{Header, PolicySnapshot, RolloutFragment};
 use crate::batch::{check_fragments, gather_rows, minibatch_ranges, permutation, Batch, BatchPrep};
 use crate::config::PpoConfig;
 use crate::error::LearnerError;
-use crate::loss::{normalize_advantages, ppo_loss_direct, LossCoefs, LossSlices};
+use crate::loss::{normalize_advantages, ppo_loss_direct, LossCoefs, LossGrads, LossSlices};
 use crate::reward_scale::RewardScaler;
 
 /// What one update did; losses and diagnostics are means over its minibatches.
@@ -88,6 +89,40 @@ impl UpdateTimes {
         self.backward_s += other.backward_s;
         self.optimizer_s += other.optimizer_s;
     }
+}
+
+/// A minibatch's policy means and log σ copied to the host, with its actions: what
+/// [`backward_direct`] takes the Gaussian's chain rule through.
+#[derive(Debug, Clone, Copy)]
+pub struct HostForward<'a> {
+    /// The policy's means, [B × A] row-major.
+    pub mean: &'a [f32],
+    /// The policy's log σ, [A].
+    pub log_std: &'a [f32],
+    /// The minibatch's actions, [B × A] row-major.
+    pub actions: &'a [f32],
+}
+
+/// Backpropagates [`ppo_loss_direct`]'s gradient (`parts`) through the networks: the
+/// Gaussian's chain rule on the host gives ∂L/∂μ and ∂L/∂s (plus the entropy bonus,
+/// −`ent_coef` per log σ), then one backward pass of Σ μ⊙∂L/∂μ + Σ s⊙∂L/∂s + Σ V⊙∂L/∂V
+/// from `mean` and `values` (the networks' outputs) yields every parameter's gradient.
+pub fn backward_direct(
+    policy: &PolicyNet,
+    mean: &Tensor,
+    values: &Tensor,
+    host: &HostForward,
+    parts: &LossGrads,
+    ent_coef: f64,
+) -> candle_core::Result<GradStore> {
+    let (d_mean, mut d_log_std) = gaussian::log_prob_backward(host.mean, host.log_std, host.actions, &parts.d_logp);
+    // The entropy bonus: the total has −ent_coef · Σ_j (s_j + const).
+    for d in &mut d_log_std {
+        *d -= ent_coef as f32;
+    }
+    let dot = |x: &Tensor, g: &[f32]| x.mul(&Tensor::from_slice(g, x.shape(), &Device::Cpu)?)?.sum_all();
+    let surrogate = ((dot(mean, &d_mean)? + dot(policy.log_std(), &d_log_std)?)? + dot(values, &parts.d_values)?)?;
+    surrogate.backward()
 }
 
 /// The PPO learner.
@@ -316,19 +351,9 @@ impl Ppo {
                 if !(parts.pg.is_finite() && parts.v.is_finite()) {
                     return Err(nonfinite("loss"));
                 }
-                let (d_mean, mut d_log_std) = gaussian::log_prob_backward(&mean_h, &log_std, act, &parts.d_logp);
-                // The entropy bonus: total has −ent_coef · Σ_j (s_j + const).
-                for d in &mut d_log_std {
-                    *d -= coefs.ent_coef as f32;
-                }
-                let backward = || -> candle_core::Result<_> {
-                    let dev = &Device::Cpu;
-                    let dot = |x: &Tensor, g: Vec<f32>| x.mul(&Tensor::from_vec(g, x.shape(), dev)?)?.sum_all();
-                    let surrogate = ((dot(&mean, d_mean)? + dot(self.policy.log_std(), d_log_std)?)?
-                        + dot(&new_values, parts.d_values.clone())?)?;
-                    surrogate.backward()
-                };
-                let grads = backward().map_err(ctx("computing a minibatch loss"))?;
+                let host = HostForward { mean: &mean_h, log_std: &log_std, actions: act };
+                let grads = backward_direct(&self.policy, &mean, &new_values, &host, &parts, coefs.ent_coef)
+                    .map_err(ctx("computing a minibatch loss"))?;
                 times.backward_s += lap(&mut t);
                 let norm = match self.adam.step(&grads, lr, self.cfg.max_grad_norm) {
                     Err(NetError::NonFiniteGradNorm { .. }) => {
