@@ -1,9 +1,9 @@
-//! One minibatch step's loss and backward, both ways, on the default networks (23-dim
-//! observations, 7-dim actions, 64-64 tanh) and the default minibatch (4,096 samples / 32 =
-//! 128 rows): through autograd (`gaussian_log_prob` + `ppo_loss`, the baseline) and the
-//! learner's path (the Gaussian and the loss on the host, `ppo_loss_direct`, their gradient
-//! backpropagated through the networks). Prints the time per step of each, the ratio, and
-//! the largest difference between the two paths' parameter gradients.
+//! One minibatch step's forward, loss and backward, both ways, on the default networks
+//! (23-dim observations, 7-dim actions, 64-64 tanh) and the default minibatch (4,096 samples
+//! / 32 = 128 rows): through candle and autograd (`gaussian_log_prob` + `ppo_loss`, the
+//! baseline) and the learner's path (`HostNets`: both networks, the Gaussian and the loss on
+//! the host). Prints the time per step of each, the ratio, and the largest difference
+//! between the two paths' parameter gradients.
 //!
 //! ```sh
 //! cargo run --release -p trgail-learner --example bench_loss
@@ -14,8 +14,9 @@ use candle_nn::VarMap;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
-use trgail_learner::{backward_direct, ppo_loss, ppo_loss_direct, HostForward, LossCoefs, LossInputs, LossSlices, PpoConfig};
-use trgail_nets::{gaussian, gaussian_entropy, gaussian_log_prob, PolicyNet, ValueNet};
+use trgail_learner::{ppo_loss, HostNets, LossCoefs, LossInputs, PpoConfig, Targets};
+use trgail_nets::gemm::Isa;
+use trgail_nets::{gaussian_entropy, gaussian_log_prob, Adam, PolicyNet, ValueNet};
 
 struct Minibatch {
     obs: Tensor,
@@ -69,25 +70,19 @@ fn autograd(p: &PolicyNet, v: &ValueNet, mb: &Minibatch, c: &LossCoefs, vm: &Var
     grads_of(vm, &parts.total.backward()?)
 }
 
-fn direct(p: &PolicyNet, v: &ValueNet, mb: &Minibatch, c: &LossCoefs, vm: &VarMap) -> candle_core::Result<Grads> {
-    let mean = p.mean(&mb.obs)?;
-    let new_values = v.forward(&mb.obs)?;
-    let (mean_h, values_h, log_std) = (mean.flatten_all()?.to_vec1::<f32>()?, new_values.to_vec1::<f32>()?, p.log_std().to_vec1::<f32>()?);
-    let new_logp = gaussian::log_prob_rows(&mean_h, &log_std, &mb.act);
-    let parts = ppo_loss_direct(
-        &LossSlices {
-            new_logp: &new_logp,
-            old_logp: &mb.old_logp,
-            advantages: &mb.adv,
-            new_values: &values_h,
-            old_values: &mb.old_values,
-            returns: &mb.returns,
-            entropy: gaussian::entropy(&log_std),
-        },
-        c,
-    );
-    let host = HostForward { mean: &mean_h, log_std: &log_std, actions: &mb.act };
-    grads_of(vm, &backward_direct(p, &mean, &new_values, &host, &parts, c.ent_coef)?)
+/// The learner's path: the minibatch's rows loaded, loss and gradients by [`HostNets`].
+fn direct(nets: &mut HostNets, adam: &Adam, mb: &Minibatch, obs: &[f32], c: &LossCoefs) -> Grads {
+    let rows: Vec<u32> = (0..mb.adv.len() as u32).collect();
+    nets.load_rows(obs, &rows);
+    let t = Targets {
+        actions: &mb.act,
+        old_logp: &mb.old_logp,
+        advantages: &mb.adv,
+        old_values: &mb.old_values,
+        returns: &mb.returns,
+    };
+    let parts = nets.loss(adam, &t, c);
+    nets.loss_backward(adam, &t, &parts, c.ent_coef).to_vec()
 }
 
 /// Median seconds per call of `f` over 7 rounds of `n` calls.
@@ -114,15 +109,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let coefs = LossCoefs::from(&cfg);
     let rows = 4096 / cfg.num_minibatches;
     let mb = minibatch(rows, &mut rng)?;
-    let (a, d) = (autograd(&policy, &value, &mb, &coefs, &vm)?, direct(&policy, &value, &mb, &coefs, &vm)?);
+    let vars = vm.data().lock().expect("varmap lock").iter().map(|(k, v)| (k.clone(), v.clone())).collect::<Vec<_>>();
+    let adam = Adam::new(vars, cfg.adam_eps)?;
+    let mut nets = HostNets::new(&spec, &adam)?;
+    let obs = mb.obs.flatten_all()?.to_vec1::<f32>()?;
+    let (a, d) = (autograd(&policy, &value, &mb, &coefs, &vm)?, direct(&mut nets, &adam, &mb, &obs, &coefs));
     let mut worst = 0.0f32;
     for (x, y) in a.iter().flatten().zip(d.iter().flatten()) {
         worst = worst.max((x - y).abs() / (1e-3 + x.abs().max(y.abs())));
     }
     let n = 300;
     let ta = time(n, || autograd(&policy, &value, &mb, &coefs, &vm))?;
-    let td = time(n, || direct(&policy, &value, &mb, &coefs, &vm))?;
-    println!("minibatch of {rows} rows, loss + backward: autograd {:.1} µs, direct {:.1} µs: {:.2}x faster", ta * 1e6, td * 1e6, ta / td);
+    let td = time(n, || Ok(direct(&mut nets, &adam, &mb, &obs, &coefs)))?;
+    println!(
+        "minibatch of {rows} rows, forward + loss + backward: candle autograd {:.1} µs, host ({}) {:.1} µs: {:.2}x faster",
+        ta * 1e6,
+        Isa::detect().name(),
+        td * 1e6,
+        ta / td
+    );
     println!("largest relative gradient difference: {worst:.2e}");
     Ok(())
 }

@@ -4,16 +4,16 @@
 
 use std::ops::Range;
 
-use candle_core::{Device, Tensor};
 use rand::seq::SliceRandom;
 use rand::Rng;
-use trgail_nets::{ObsNormalizer, ValueNet};
+use trgail_nets::{Adam, ObsNormalizer};
 use trgail_proto::NetSpec;
 use trgail_proto::{Message, RolloutFragment};
 
 use crate::config::PpoConfig;
 use crate::error::LearnerError;
 use crate::gae::{gae, Block};
+use crate::host_nets::HostNets;
 use crate::reward_scale::RewardScaler;
 
 /// Checks that every fragment is valid and of the spec's dimensions, and that `rewards` holds
@@ -92,11 +92,11 @@ pub fn done_flags(f: &RolloutFragment) -> Vec<bool> {
         .collect()
 }
 
-/// The flat batch of an update, as tensors: `obs` [N, obs] (normalized), `actions` [N, act],
-/// the rest [N].
+/// The flat batch of an update on the host: `obs` [N × obs] (normalized), `actions`
+/// [N × act], the rest [N].
 pub(crate) struct Batch {
-    /// Normalized observations [n, obs_dim]: the networks' input.
-    pub obs: Tensor,
+    /// Normalized observations [n × obs_dim] row-major: the networks' input.
+    pub obs: Vec<f32>,
     /// The rest on the host, where the loss is computed. Actions, [n × act_dim] row-major.
     pub actions: Vec<f32>,
     /// The behaviour policy's recorded log-probs.
@@ -112,7 +112,9 @@ pub(crate) struct Batch {
 
 /// What building a [`Batch`] needs from the learner.
 pub(crate) struct BatchPrep<'a> {
-    pub value: &'a ValueNet,
+    /// The value network's passes, with its weights in `adam`.
+    pub nets: &'a mut HostNets,
+    pub adam: &'a Adam,
     pub spec: &'a NetSpec,
     pub cfg: &'a PpoConfig,
     /// The normalizer already updated with the batch's observations.
@@ -124,14 +126,13 @@ impl BatchPrep<'_> {
     /// [`check_fragments`]): normalized observations, V(s) and V(s') by the value net, scaled
     /// rewards (when `norm_reward`), GAE per fragment.
     pub fn build(
-        &self,
+        &mut self,
         fragments: &[RolloutFragment],
         rewards: &[Vec<f32>],
         n: usize,
         scaler: &mut RewardScaler,
     ) -> Result<Batch, LearnerError> {
         let (od, ad) = (self.spec.obs_dim as usize, self.spec.act_dim as usize);
-        let ctx = LearnerError::candle;
         // Rows 0..n: normalized obs; rows n..2n: normalized successor obs.
         let mut x = vec![0.0f32; 2 * n * od];
         let (mut actions, mut logp) = (Vec::with_capacity(n * ad), Vec::with_capacity(n));
@@ -149,13 +150,9 @@ impl BatchPrep<'_> {
             logp.extend_from_slice(&f.logp);
             offset += len;
         }
-        let x = Tensor::from_vec(x, (2 * n, od), &Device::Cpu)
-            .map_err(ctx("building the value inputs"))?;
-        let v_all = self
-            .value
-            .forward(&x)
-            .and_then(|v| v.to_vec1::<f32>())
-            .map_err(ctx("computing the batch's values"))?;
+        let v_all = self.nets.values_of(self.adam, &x);
+        x.truncate(n * od);
+        let obs = x;
         let (values, next_values) = v_all.split_at(n);
 
         let (mut advantages, mut returns) = (Vec::with_capacity(n), Vec::with_capacity(n));
@@ -182,7 +179,6 @@ impl BatchPrep<'_> {
             at += t;
         }
         let explained_variance = explained_variance(values, &returns);
-        let obs = x.narrow(0, 0, n).map_err(ctx("slicing the observations"))?;
         let batch = Batch {
             obs,
             actions,

@@ -43,6 +43,7 @@ mod checkpoint;
 mod config;
 mod error;
 mod gae;
+mod host_nets;
 mod loss;
 mod ppo;
 mod reward;
@@ -60,7 +61,8 @@ pub use reward_composer::{
     RewardComposer, RewardConfig, RewardSettings, RewardStats, SUCCESS_WINDOW,
 };
 pub use loss::{normalize_advantages, ppo_loss, ppo_loss_direct, LossCoefs, LossGrads, LossInputs, LossParts, LossSlices};
-pub use ppo::{backward_direct, HostForward, Ppo, UpdateMetrics, UpdateTimes};
+pub use host_nets::{HostNets, Targets};
+pub use ppo::{Ppo, UpdateMetrics, UpdateTimes};
 pub use reward::{compose, softplus, IlSchedule, Psi, RewardKind, RewardParts};
 pub use reward_scale::RewardScaler;
 pub use service::{

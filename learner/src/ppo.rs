@@ -8,32 +8,32 @@
 //! 3. V(s) and V(s') with the value network, on observations normalized by the updated
 //!    normalizer (s' = the successor observation, the final one at an episode end);
 //! 4. GAE per fragment, then one flat batch;
-//! 5. `update_epochs` passes over a fresh shuffle, `num_minibatches` minibatches each:
-//!    the networks' forward pass, then the Gaussian log-probabilities and the loss on the host
-//!    ([`ppo_loss_direct`](crate::ppo_loss_direct), the recorded behaviour log-probs as the
-//!    ratio's denominator) with their gradients, which backpropagation takes through the
-//!    networks; global-norm clip, Adam. [`ppo_loss`](crate::ppo_loss) is the same loss
-//!    through autograd, and the tests hold the two equal.
+//! 5. `update_epochs` passes over a fresh shuffle, `num_minibatches` minibatches each, all on
+//!    the host ([`HostNets`]): both networks' forward pass, the Gaussian log-probabilities and
+//!    the loss ([`ppo_loss_direct`](crate::ppo_loss_direct), the recorded behaviour log-probs
+//!    as the ratio's denominator) with their gradients, both networks' backward pass;
+//!    global-norm clip, Adam on its host copy of the weights, which reaches the variables once
+//!    per update. [`ppo_loss`](crate::ppo_loss) is the same loss through autograd, and the
+//!    tests hold the two paths' gradients equal.
 //!
 //! The policy is trained on inputs normalized by the updated normalizer, the same one its
 //! snapshot carries, so what is trained is what actors run.
 
 use std::time::Instant;
 
-use candle_core::backprop::GradStore;
-use candle_core::{Device, Tensor};
 use candle_nn::VarMap;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use trgail_nets::{gaussian, varmap_to_bytes, Adam, NetError, ObsNormalizer, PolicyNet, ValueNet};
+use trgail_nets::{varmap_to_bytes, Adam, NetError, ObsNormalizer, PolicyNet, ValueNet};
 use trgail_proto::NetSpec;
 use trgail_proto::{Header, PolicySnapshot, RolloutFragment};
 
 use crate::batch::{check_fragments, gather_rows, minibatch_ranges, permutation, Batch, BatchPrep};
 use crate::config::PpoConfig;
 use crate::error::LearnerError;
-use crate::loss::{normalize_advantages, ppo_loss_direct, LossCoefs, LossGrads, LossSlices};
+use crate::host_nets::{HostNets, Targets};
+use crate::loss::{normalize_advantages, LossCoefs};
 use crate::reward_scale::RewardScaler;
 
 /// What one update did; losses and diagnostics are means over its minibatches.
@@ -91,40 +91,6 @@ impl UpdateTimes {
     }
 }
 
-/// A minibatch's policy means and log σ copied to the host, with its actions: what
-/// [`backward_direct`] takes the Gaussian's chain rule through.
-#[derive(Debug, Clone, Copy)]
-pub struct HostForward<'a> {
-    /// The policy's means, [B × A] row-major.
-    pub mean: &'a [f32],
-    /// The policy's log σ, [A].
-    pub log_std: &'a [f32],
-    /// The minibatch's actions, [B × A] row-major.
-    pub actions: &'a [f32],
-}
-
-/// Backpropagates [`ppo_loss_direct`]'s gradient (`parts`) through the networks: the
-/// Gaussian's chain rule on the host gives ∂L/∂μ and ∂L/∂s (plus the entropy bonus,
-/// −`ent_coef` per log σ), then one backward pass of Σ μ⊙∂L/∂μ + Σ s⊙∂L/∂s + Σ V⊙∂L/∂V
-/// from `mean` and `values` (the networks' outputs) yields every parameter's gradient.
-pub fn backward_direct(
-    policy: &PolicyNet,
-    mean: &Tensor,
-    values: &Tensor,
-    host: &HostForward,
-    parts: &LossGrads,
-    ent_coef: f64,
-) -> candle_core::Result<GradStore> {
-    let (d_mean, mut d_log_std) = gaussian::log_prob_backward(host.mean, host.log_std, host.actions, &parts.d_logp);
-    // The entropy bonus: the total has −ent_coef · Σ_j (s_j + const).
-    for d in &mut d_log_std {
-        *d -= ent_coef as f32;
-    }
-    let dot = |x: &Tensor, g: &[f32]| x.mul(&Tensor::from_slice(g, x.shape(), &Device::Cpu)?)?.sum_all();
-    let surrogate = ((dot(mean, &d_mean)? + dot(policy.log_std(), &d_log_std)?)? + dot(values, &parts.d_values)?)?;
-    surrogate.backward()
-}
-
 /// The PPO learner.
 pub struct Ppo {
     pub(crate) cfg: PpoConfig,
@@ -132,7 +98,8 @@ pub struct Ppo {
     pub(crate) policy_vars: VarMap,
     pub(crate) value_vars: VarMap,
     pub(crate) policy: PolicyNet,
-    pub(crate) value: ValueNet,
+    /// The minibatch step's passes over both networks, on `adam`'s host copy of the weights.
+    pub(crate) nets: HostNets,
     pub(crate) adam: Adam,
     pub(crate) obs_norm: ObsNormalizer,
     pub(crate) reward_scaler: RewardScaler,
@@ -168,7 +135,8 @@ impl Ppo {
         let mut policy_vars = VarMap::new();
         let mut value_vars = VarMap::new();
         let policy = PolicyNet::init(&mut policy_vars, &spec, &mut rng)?;
-        let value = ValueNet::init(&mut value_vars, &spec, &mut rng)?;
+        // The value network's variables; the learner runs it through `HostNets`.
+        ValueNet::init(&mut value_vars, &spec, &mut rng)?;
         let vars = [&policy_vars, &value_vars].into_iter().flat_map(|vm| {
             let data = vm.data().lock().unwrap_or_else(|e| e.into_inner());
             data.iter()
@@ -176,6 +144,7 @@ impl Ppo {
                 .collect::<Vec<_>>()
         });
         let adam = Adam::new(vars, cfg.adam_eps)?;
+        let nets = HostNets::new(&spec, &adam)?;
         Ok(Self {
             obs_norm: ObsNormalizer::new(spec.obs_dim as usize, cfg.obs_clip),
             reward_scaler: RewardScaler::new(cfg.gamma, cfg.reward_clip),
@@ -184,7 +153,7 @@ impl Ppo {
             policy_vars,
             value_vars,
             policy,
-            value,
+            nets,
             adam,
             version: 0,
             env_steps: 0,
@@ -262,8 +231,9 @@ impl Ppo {
             obs_norm.update(&f.obs);
         }
         let mut scaler = self.reward_scaler.clone();
-        let prep = BatchPrep {
-            value: &self.value,
+        let mut prep = BatchPrep {
+            nets: &mut self.nets,
+            adam: &self.adam,
             spec: &self.spec,
             cfg: &self.cfg,
             obs_norm: &obs_norm,
@@ -281,18 +251,39 @@ impl Ppo {
         Ok(metrics)
     }
 
-    /// Step 5: the epochs of minibatch updates.
+    /// Step 5: the epochs of minibatch updates, on the optimizer's host copy of the weights,
+    /// which reaches the variables once at the end (also when a step was refused).
     fn optimize(&mut self, b: &Batch, lr: f64) -> Result<UpdateMetrics, LearnerError> {
+        let totals = self.epochs(b, lr);
+        self.adam.write_vars()?;
+        let EpochTotals { sums, steps, epochs, times } = totals?;
+        let mean = |s: f64| s / steps.max(1) as f64;
+        Ok(UpdateMetrics {
+            policy_loss: mean(sums[0]),
+            value_loss: mean(sums[1]),
+            entropy: mean(sums[2]),
+            approx_kl: mean(sums[3]),
+            clipfrac: mean(sums[4]),
+            explained_variance: f64::NAN,
+            learning_rate: lr,
+            grad_norm: mean(sums[5]),
+            samples: b.advantages.len(),
+            epochs,
+            update_seconds: 0.0,
+            times,
+        })
+    }
+
+    /// The epochs' minibatch steps (see [`Self::optimize`]).
+    fn epochs(&mut self, b: &Batch, lr: f64) -> Result<EpochTotals, LearnerError> {
+        let nets = &mut self.nets;
         let n = b.advantages.len();
-        let ctx = LearnerError::candle;
         let coefs = LossCoefs::from(&self.cfg);
         let ranges = minibatch_ranges(n, self.cfg.num_minibatches);
         // One shuffle stream per version: a resumed run shuffles as an uninterrupted one.
         let mut rng = ChaCha8Rng::seed_from_u64(self.cfg.seed);
         rng.set_stream(self.version);
-        let mut sums = [0.0f64; 6];
-        let (mut steps, mut epochs) = (0usize, 0usize);
-        let mut times = UpdateTimes::default();
+        let mut tot = EpochTotals::default();
         let lap = |t: &mut Instant| {
             let now = Instant::now();
             let s = now.duration_since(*t).as_secs_f64();
@@ -311,38 +302,21 @@ impl Ppo {
             }
             let (act, logp) = (gather_rows(&b.actions, ad, &perm), gather_rows(&b.logp, 1, &perm));
             let (values, returns) = (gather_rows(&b.values, 1, &perm), gather_rows(&b.returns, 1, &perm));
-            let idx =
-                Tensor::from_vec(perm, n, &Device::Cpu).map_err(ctx("building the shuffle"))?;
-            let obs = b.obs.index_select(&idx, 0).map_err(ctx("shuffling the batch"))?;
             let mut epoch_kl = 0.0f64;
-            times.shuffle_s += lap(&mut t);
+            tot.times.shuffle_s += lap(&mut t);
             for (mb, r) in ranges.iter().enumerate() {
-                // Forward through the networks; the Gaussian and the loss on the host, with
-                // their gradient, which backpropagation then takes through the networks.
-                let obs = obs.narrow(0, r.start, r.len()).map_err(ctx("slicing a minibatch"))?;
-                let forward = || -> candle_core::Result<_> {
-                    let mean = self.policy.mean(&obs)?;
-                    let new_values = self.value.forward(&obs)?;
-                    let host = (mean.flatten_all()?.to_vec1::<f32>()?, new_values.to_vec1::<f32>()?, self.policy.log_std().to_vec1::<f32>()?);
-                    Ok((mean, new_values, host))
+                // Both networks' forward pass on the host, then the Gaussian and the loss with
+                // their gradients, then both backward passes.
+                nets.load_rows(&b.obs, &perm[r.clone()]);
+                let targets = Targets {
+                    actions: &act[r.start * ad..r.end * ad],
+                    old_logp: &logp[r.clone()],
+                    advantages: &adv[r.clone()],
+                    old_values: &values[r.clone()],
+                    returns: &returns[r.clone()],
                 };
-                let (mean, new_values, (mean_h, values_h, log_std)) =
-                    forward().map_err(ctx("computing a minibatch loss"))?;
-                let act = &act[r.start * ad..r.end * ad];
-                let new_logp = gaussian::log_prob_rows(&mean_h, &log_std, act);
-                let parts = ppo_loss_direct(
-                    &LossSlices {
-                        new_logp: &new_logp,
-                        old_logp: &logp[r.clone()],
-                        advantages: &adv[r.clone()],
-                        new_values: &values_h,
-                        old_values: &values[r.clone()],
-                        returns: &returns[r.clone()],
-                        entropy: gaussian::entropy(&log_std),
-                    },
-                    &coefs,
-                );
-                times.forward_s += lap(&mut t);
+                let parts = nets.loss(&self.adam, &targets, &coefs);
+                tot.times.forward_s += lap(&mut t);
                 let nonfinite = |what| LearnerError::NonFinite {
                     what,
                     epoch,
@@ -351,18 +325,16 @@ impl Ppo {
                 if !(parts.pg.is_finite() && parts.v.is_finite()) {
                     return Err(nonfinite("loss"));
                 }
-                let host = HostForward { mean: &mean_h, log_std: &log_std, actions: act };
-                let grads = backward_direct(&self.policy, &mean, &new_values, &host, &parts, coefs.ent_coef)
-                    .map_err(ctx("computing a minibatch loss"))?;
-                times.backward_s += lap(&mut t);
-                let norm = match self.adam.step(&grads, lr, self.cfg.max_grad_norm) {
+                let grads = nets.loss_backward(&self.adam, &targets, &parts, coefs.ent_coef);
+                tot.times.backward_s += lap(&mut t);
+                let norm = match self.adam.step_host(grads, lr, self.cfg.max_grad_norm) {
                     Err(NetError::NonFiniteGradNorm { .. }) => {
                         return Err(nonfinite("gradient norm"))
                     }
                     other => other?,
                 };
-                times.optimizer_s += lap(&mut t);
-                for (s, x) in sums.iter_mut().zip([
+                tot.times.optimizer_s += lap(&mut t);
+                for (s, x) in tot.sums.iter_mut().zip([
                     parts.pg,
                     parts.v,
                     parts.entropy,
@@ -371,30 +343,26 @@ impl Ppo {
                 ]) {
                     *s += f64::from(x);
                 }
-                sums[5] += norm;
+                tot.sums[5] += norm;
                 epoch_kl += f64::from(parts.approx_kl);
-                steps += 1;
+                tot.steps += 1;
             }
-            epochs += 1;
+            tot.epochs += 1;
             let kl = epoch_kl / ranges.len().max(1) as f64;
             if self.cfg.target_kl.is_some_and(|target| kl > target) {
                 break;
             }
         }
-        let mean = |s: f64| s / steps.max(1) as f64;
-        Ok(UpdateMetrics {
-            policy_loss: mean(sums[0]),
-            value_loss: mean(sums[1]),
-            entropy: mean(sums[2]),
-            approx_kl: mean(sums[3]),
-            clipfrac: mean(sums[4]),
-            explained_variance: f64::NAN,
-            learning_rate: lr,
-            grad_norm: mean(sums[5]),
-            samples: n,
-            epochs,
-            update_seconds: 0.0,
-            times,
-        })
+        Ok(tot)
     }
+}
+
+/// What the epochs of one update add up: sums of the losses, entropy, KL, clip fraction and
+/// gradient norm over the minibatch steps, the steps, the epochs run and the time spent.
+#[derive(Debug, Default)]
+struct EpochTotals {
+    sums: [f64; 6],
+    steps: usize,
+    epochs: usize,
+    times: UpdateTimes,
 }

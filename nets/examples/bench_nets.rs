@@ -1,6 +1,7 @@
 //! Micro-benchmarks behind the choices in `nets`: the tanh implementation (forward and
-//! backward through candle) and the actor's `InferencePolicy::act` latency against the candle
-//! forward pass.
+//! backward through candle), the actor's `InferencePolicy::act` latency against the candle
+//! forward pass, and the learner's matrix products (`gemm`, on every instruction set this
+//! CPU has) against candle's matmul on the PPO update's shapes.
 //!
 //! ```sh
 //! RAYON_NUM_THREADS=1 cargo run --release -p trgail-nets --example bench_nets
@@ -13,6 +14,7 @@ use candle_core::{DType, Device, Tensor, Var};
 use candle_nn::VarMap;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use trgail_nets::gemm::{gemm_on, Isa, RowMajor, Strided};
 use trgail_nets::{tanh, varmap_to_bytes, InferencePolicy, PolicyNet};
 use trgail_proto::{NetSpec, ObsNormState};
 
@@ -102,11 +104,59 @@ fn bench_act() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
+/// The default update's products (128-row minibatch, 23 → 64 → 64 → 7): `gemm` per ISA and
+/// candle's matmul on the same `[m × k] · [k × n]`, GFLOP/s and the ratio.
+fn bench_gemm() -> candle_core::Result<()> {
+    println!("matrix products of a 128-row PPO minibatch, GFLOP/s (ratio to candle's matmul):");
+    let mut rng = StdRng::seed_from_u64(3);
+    let mut r = |n: usize| -> Vec<f32> { (0..n).map(|_| rng.random_range(-1.0..1.0)).collect() };
+    // (what, m, k, n, A transposed): forward X·Wᵀ, input gradient ∂Z·W, weight gradient ∂Zᵀ·H.
+    let shapes = [
+        ("forward l0", 128, 23, 64, false),
+        ("forward l1", 128, 64, 64, false),
+        ("forward head (7 → 16)", 128, 64, 16, false),
+        ("input grad l1", 128, 64, 64, false),
+        ("weight grad l1", 64, 128, 64, true),
+        ("weight grad l0 (23 → 32)", 64, 128, 32, true),
+    ];
+    for (what, m, k, n, transposed) in shapes {
+        let (a, b) = (r(m * k), r(k * n));
+        let mut c = vec![0.0f32; m * n];
+        let flops = 2.0 * (m * k * n) as f64;
+        let dev = Device::Cpu;
+        let at = if transposed {
+            Tensor::from_slice(&a, (k, m), &dev)?.t()?
+        } else {
+            Tensor::from_slice(&a, (m, k), &dev)?
+        };
+        let bt = Tensor::from_slice(&b, (k, n), &dev)?;
+        let candle = flops / time(2000, || {
+            black_box(at.matmul(&bt).expect("matmul"));
+        }) / 1e9;
+        let mut line = format!("  {what:<26} [{m}×{k}]·[{k}×{n}]: candle {candle:6.1}");
+        for isa in Isa::available() {
+            let view = if transposed {
+                Strided::transposed(&a, m, k, m)
+            } else {
+                Strided::rows(&a, m, k, k)
+            };
+            let g = flops / time(2000, || {
+                gemm_on(isa, view, RowMajor { data: &b, stride: n }, n, &mut c, n, None);
+                black_box(&c);
+            }) / 1e9;
+            line += &format!(", {} {g:6.1} ({:.2}x)", isa.name(), g / candle);
+        }
+        println!("{line}");
+    }
+    Ok(())
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!(
         "RAYON_NUM_THREADS={}",
         std::env::var("RAYON_NUM_THREADS").unwrap_or_else(|_| "unset".into())
     );
     bench_tanh()?;
+    bench_gemm()?;
     bench_act()
 }

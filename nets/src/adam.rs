@@ -41,8 +41,9 @@ struct Param {
 ///
 /// # ⚠ It keeps its own copy of the weights
 ///
-/// For speed, every step updates a host-side copy of each variable's values and writes it
-/// back into the variable; the step never reads the variable. So if anything else writes one
+/// For speed, every step updates a host-side copy of each variable's values ([`Adam::step`]
+/// writes it back into the variable; [`Adam::step_host`] leaves that to
+/// [`Adam::write_vars`]); a step never reads the variable. So if anything else writes one
 /// of these variables — another optimizer on a shared variable (BC before PPO), a checkpoint
 /// restore, `VarMap::set_one` — call [`Adam::reload_values`] before the next [`Adam::step`],
 /// or that step silently overwrites the other writer's values with stale ones.
@@ -90,16 +91,15 @@ impl Adam {
     }
 
     /// One step with learning rate `lr`, after clipping the global gradient norm to
-    /// `max_grad_norm`. A variable without a gradient in `grads` counts as gradient 0.
-    /// Returns the norm before clipping. A non-finite norm is refused with
-    /// [`NetError::NonFiniteGradNorm`] before anything changes.
+    /// `max_grad_norm`, and the new values written into the variables. A variable without a
+    /// gradient in `grads` counts as gradient 0. Returns the norm before clipping. A
+    /// non-finite norm is refused with [`NetError::NonFiniteGradNorm`] before anything changes.
     pub fn step(
         &mut self,
         grads: &GradStore,
         lr: f64,
         max_grad_norm: f64,
     ) -> Result<f64, NetError> {
-        let mut sq = 0.0f64;
         for p in &mut self.params {
             match grads.get(p.var.as_tensor()) {
                 Some(g) => {
@@ -110,35 +110,80 @@ impl Adam {
                 }
                 None => p.grad.iter_mut().for_each(|g| *g = 0.0),
             }
-            sq += p
-                .grad
-                .iter()
-                .map(|&g| f64::from(g) * f64::from(g))
-                .sum::<f64>();
         }
-        let norm = sq.sqrt();
-        if !norm.is_finite() {
-            return Err(NetError::NonFiniteGradNorm { norm });
-        }
-        let clip = (max_grad_norm / (norm + 1e-6)).min(1.0) as f32;
+        let norm = self.apply(lr, max_grad_norm)?;
+        self.write_vars()?;
+        Ok(norm)
+    }
 
-        self.step += 1;
-        let t = self.step as i32;
-        let step_size = (lr / (1.0 - BETA1.powi(t))) as f32;
-        let bc2_sqrt = (1.0 - BETA2.powi(t)).sqrt() as f32;
-        let (b1, b2, eps) = (BETA1 as f32, BETA2 as f32, self.eps as f32);
-        for p in &mut self.params {
-            for (((x, m), v), &g) in p.value.iter_mut().zip(&mut p.m).zip(&mut p.v).zip(&p.grad) {
-                let g = g * clip;
-                *m = b1 * *m + (1.0 - b1) * g;
-                *v = b2 * *v + (1.0 - b2) * g * g;
-                *x -= step_size * *m / (v.sqrt() / bc2_sqrt + eps);
+    /// [`Self::step`] from host gradients, `grads[i]` for parameter `i` (in
+    /// [`Self::position`] order), updating the host copy only: the variables keep their old
+    /// values until [`Self::write_vars`], so a run of steps (one PPO update) writes them once.
+    pub fn step_host(&mut self, grads: &[Vec<f32>], lr: f64, max_grad_norm: f64) -> Result<f64, NetError> {
+        if grads.len() != self.params.len() {
+            return Err(NetError::Length { what: "gradient list", got: grads.len(), expected: self.params.len() });
+        }
+        for (p, g) in self.params.iter_mut().zip(grads) {
+            if g.len() != p.grad.len() {
+                return Err(NetError::Length { what: "parameter gradient", got: g.len(), expected: p.grad.len() });
             }
+            p.grad.copy_from_slice(g);
+        }
+        self.apply(lr, max_grad_norm)
+    }
+
+    /// The position of the parameter named `name`, if it is one of these.
+    pub fn position(&self, name: &str) -> Option<usize> {
+        self.params.iter().position(|p| p.name == name)
+    }
+
+    /// Parameter `i`'s current values (the host copy, ahead of the variable between
+    /// [`Self::step_host`] and [`Self::write_vars`]).
+    pub fn value(&self, i: usize) -> &[f32] {
+        &self.params[i].value
+    }
+
+    /// How many parameters there are.
+    pub fn len(&self) -> usize {
+        self.params.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.params.is_empty()
+    }
+
+    /// Writes the host copy into the variables.
+    pub fn write_vars(&self) -> Result<(), NetError> {
+        for p in &self.params {
             let t = Tensor::from_slice(&p.value, p.shape.as_slice(), &Device::Cpu)
                 .map_err(NetError::candle("building an updated parameter"))?;
             p.var
                 .set(&t)
                 .map_err(NetError::candle("writing an updated parameter"))?;
+        }
+        Ok(())
+    }
+
+    /// Clips the gradients in `p.grad` and takes the Adam step on the host copy.
+    fn apply(&mut self, lr: f64, max_grad_norm: f64) -> Result<f64, NetError> {
+        let sq: f64 = self.params.iter().map(|p| sum_squares(&p.grad)).sum();
+        let norm = sq.sqrt();
+        if !norm.is_finite() {
+            return Err(NetError::NonFiniteGradNorm { norm });
+        }
+        self.step += 1;
+        let t = self.step as i32;
+        let k = StepConsts {
+            clip: (max_grad_norm / (norm + 1e-6)).min(1.0) as f32,
+            step_size: (lr / (1.0 - BETA1.powi(t))) as f32,
+            bc2_sqrt: (1.0 - BETA2.powi(t)).sqrt() as f32,
+            b1: BETA1 as f32,
+            b2: BETA2 as f32,
+            eps: self.eps as f32,
+        };
+        for p in &mut self.params {
+            update(&mut p.value, &mut p.m, &mut p.v, &p.grad, &k);
         }
         Ok(norm)
     }
@@ -210,9 +255,100 @@ impl Adam {
     }
 }
 
+/// The scalars of one Adam step.
+struct StepConsts {
+    clip: f32,
+    step_size: f32,
+    bc2_sqrt: f32,
+    b1: f32,
+    b2: f32,
+    eps: f32,
+}
+
+/// Σ g² in f64 with 8 partial sums (combined pairwise, then the tail in order), so the loop
+/// vectorizes: a fixed order, the same bits on every CPU.
+fn sum_squares(g: &[f32]) -> f64 {
+    let mut acc = [0.0f64; 8];
+    let chunks = g.chunks_exact(8);
+    let tail = chunks.remainder();
+    for c in chunks {
+        for k in 0..8 {
+            acc[k] += f64::from(c[k]) * f64::from(c[k]);
+        }
+    }
+    let mut s = ((acc[0] + acc[4]) + (acc[2] + acc[6])) + ((acc[1] + acc[5]) + (acc[3] + acc[7]));
+    for &x in tail {
+        s += f64::from(x) * f64::from(x);
+    }
+    s
+}
+
+/// One parameter's Adam step (see the module doc), compiled for AVX-512 or AVX2 where the
+/// CPU has them: lane-wise IEEE arithmetic (no fused operations), so the bits do not depend
+/// on the instruction set.
+fn update(x: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32], k: &StepConsts) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { update_avx512(x, m, v, g, k) };
+        }
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { update_avx2(x, m, v, g, k) };
+        }
+    }
+    update_base(x, m, v, g, k)
+}
+
+#[inline(always)]
+fn update_base(x: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32], k: &StepConsts) {
+    let n = x.len().min(m.len()).min(v.len()).min(g.len());
+    let (x, m, v, g) = (&mut x[..n], &mut m[..n], &mut v[..n], &g[..n]);
+    for i in 0..n {
+        let gi = g[i] * k.clip;
+        m[i] = k.b1 * m[i] + (1.0 - k.b1) * gi;
+        v[i] = k.b2 * v[i] + (1.0 - k.b2) * gi * gi;
+        x[i] -= k.step_size * m[i] / (v[i].sqrt() / k.bc2_sqrt + k.eps);
+    }
+}
+
+/// # Safety
+///
+/// The CPU must support AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn update_avx512(x: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32], k: &StepConsts) {
+    update_base(x, m, v, g, k)
+}
+
+/// # Safety
+///
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn update_avx2(x: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32], k: &StepConsts) {
+    update_base(x, m, v, g, k)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_vectorized_step_and_norm_give_the_plain_loops_bits() {
+        let n = 1003;
+        let r = |seed: u32| -> Vec<f32> { (0..n).map(|i| ((i as f32 + seed as f32) * 0.731).sin() * 0.3).collect() };
+        let k = StepConsts { clip: 0.7, step_size: 3e-4, bc2_sqrt: 0.05, b1: 0.9, b2: 0.999, eps: 1e-5 };
+        let (g, mut x1, mut m1) = (r(1), r(2), r(3));
+        let mut v1: Vec<f32> = r(4).iter().map(|x| x * x).collect();
+        let (mut x2, mut m2, mut v2) = (x1.clone(), m1.clone(), v1.clone());
+        update(&mut x1, &mut m1, &mut v1, &g, &k);
+        update_base(&mut x2, &mut m2, &mut v2, &g, &k);
+        assert_eq!((x1, m1, v1), (x2, m2, v2));
+        let plain: f64 = g.iter().map(|&x| f64::from(x) * f64::from(x)).sum();
+        assert!((sum_squares(&g) - plain).abs() < 1e-12 * plain);
+    }
 
     #[test]
     fn matches_torch_adam_and_clips_the_global_norm() {

@@ -25,6 +25,9 @@
 //!   Gaussian helpers [`gaussian_log_prob`] and [`gaussian_entropy`]; [`gaussian`] has the
 //!   same on plain slices with the chain rule through them (the learner's hot path).
 //! - [`linear`]: `x · Wᵀ + b` as one op with a lean backward.
+//! - [`HostMlp`]: an MLP's forward and backward passes on plain slices through [`gemm`]'s
+//!   register-blocked products (AVX-512 / AVX2+FMA picked at run time): the learner's
+//!   minibatch step.
 //! - [`tanh`]: the activation, a fast rational tanh with its own backward (see [`tanh`] for
 //!   why not candle's).
 //! - [`orthogonal`], [`init_mlp`]: seeded orthogonal initialisation.
@@ -52,6 +55,8 @@ pub mod checkpoint;
 mod disc;
 mod error;
 pub mod gaussian;
+pub mod gemm;
+mod host_mlp;
 mod inference;
 mod init;
 mod layers;
@@ -65,13 +70,14 @@ pub use adam::{Adam, BETA1, BETA2};
 pub use checkpoint::CheckpointError;
 pub use disc::{disc_action, disc_layer_dims, disc_tensors, DiscScorer, DISC_HEAD, DISC_PREFIX};
 pub use error::NetError;
+pub use host_mlp::{HostMlp, LayerGrads, LayerParams};
 pub use inference::InferencePolicy;
 pub use init::{init_mlp, orthogonal, HIDDEN_GAIN, POLICY_HEAD_GAIN, VALUE_HEAD_GAIN};
 pub use layers::{Linear, Mlp};
 pub use linear::{linear, sum_rows};
 pub use normalize::{batch_moments, merge_moments, ObsNormalizer, DEFAULT_OBS_CLIP, NORM_EPS};
 pub use policy::{gaussian_entropy, gaussian_log_prob, PolicyNet, ValueNet, LN_2PI};
-pub use tanh::{tanh, tanh_f32, tanh_in_place};
+pub use tanh::{tanh, tanh_backward_in_place, tanh_f32, tanh_in_place, tanh_into};
 pub use weights::{
     load_checked, parse_f32_tensors, tensors_to_bytes, to_candle, varmap_to_bytes, F32Tensor,
 };

@@ -54,63 +54,87 @@ pub fn tanh_in_place(xs: &mut [f32]) {
     }
 }
 
-/// [`tanh_f32`] of each element, compiled for AVX2 where the CPU has it (bit-identical: the
-/// function is lane-wise).
+/// [`tanh_f32`] of each element of `src` into `dst` (the shorter length), compiled for
+/// AVX-512 or AVX2 where the CPU has them (bit-identical: the function is lane-wise). Out of
+/// place on purpose: in place, the NaN pass-through becomes a masked store, ~3× slower.
+pub fn tanh_into(src: &[f32], dst: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { tanh_into_avx512(src, dst) };
+        }
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { tanh_into_avx2(src, dst) };
+        }
+    }
+    tanh_into_base(src, dst)
+}
+
+#[inline(always)]
+fn tanh_into_base(src: &[f32], dst: &mut [f32]) {
+    for (d, &x) in dst.iter_mut().zip(src) {
+        *d = tanh_f32(x);
+    }
+}
+
+/// # Safety
+///
+/// The CPU must support AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn tanh_into_avx512(src: &[f32], dst: &mut [f32]) {
+    tanh_into_base(src, dst)
+}
+
+/// # Safety
+///
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn tanh_into_avx2(src: &[f32], dst: &mut [f32]) {
+    tanh_into_base(src, dst)
+}
+
+/// tanh's backward in place: `g ← g · (1 − y²)` for each pair of `gs` and the saved outputs
+/// `ys`, compiled for AVX2 where the CPU has it.
+pub fn tanh_backward_in_place(gs: &mut [f32], ys: &[f32]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        return unsafe { tanh_backward_avx2(gs, ys) };
+    }
+    tanh_backward_base(gs, ys)
+}
+
+#[inline(always)]
+fn tanh_backward_base(gs: &mut [f32], ys: &[f32]) {
+    for (g, &y) in gs.iter_mut().zip(ys) {
+        *g *= 1.0 - y * y;
+    }
+}
+
+/// # Safety
+///
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn tanh_backward_avx2(gs: &mut [f32], ys: &[f32]) {
+    tanh_backward_base(gs, ys)
+}
+
 fn tanh_vec(xs: &[f32]) -> Vec<f32> {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked just above).
-        return unsafe { tanh_vec_avx2(xs) };
-    }
-    tanh_vec_base(xs)
-}
-
-// Plain loops over a preallocated output (not `collect`): the loop body must be inlined into
-// the AVX2 variant, and `collect`'s generic machinery is compiled once, without AVX2.
-#[inline(always)]
-fn tanh_vec_base(xs: &[f32]) -> Vec<f32> {
-    let mut out = vec![0.0f32; xs.len()];
-    for (o, &x) in out.iter_mut().zip(xs) {
-        *o = tanh_f32(x);
-    }
+    let mut out = vec![0.0; xs.len()];
+    tanh_into(xs, &mut out);
     out
 }
 
-/// # Safety
-///
-/// The CPU must support AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn tanh_vec_avx2(xs: &[f32]) -> Vec<f32> {
-    tanh_vec_base(xs)
-}
-
-/// `g · (1 − y²)` of each pair, compiled for AVX2 where the CPU has it.
 fn tanh_grad_vec(ys: &[f32], gs: &[f32]) -> Vec<f32> {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked just above).
-        return unsafe { tanh_grad_vec_avx2(ys, gs) };
-    }
-    tanh_grad_vec_base(ys, gs)
-}
-
-#[inline(always)]
-fn tanh_grad_vec_base(ys: &[f32], gs: &[f32]) -> Vec<f32> {
-    let mut out = vec![0.0f32; ys.len().min(gs.len())];
-    for ((o, &y), &g) in out.iter_mut().zip(ys).zip(gs) {
-        *o = g * (1.0 - y * y);
-    }
+    let n = ys.len().min(gs.len());
+    let mut out = gs[..n].to_vec();
+    tanh_backward_in_place(&mut out, &ys[..n]);
     out
-}
-
-/// # Safety
-///
-/// The CPU must support AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn tanh_grad_vec_avx2(ys: &[f32], gs: &[f32]) -> Vec<f32> {
-    tanh_grad_vec_base(ys, gs)
 }
 
 /// tanh of a tensor, with gradient: [`tanh_f32`] elementwise. F32 CPU tensors only.
@@ -228,11 +252,12 @@ mod tests {
         }
         // The dispatched (AVX2 where present) and baseline loops agree bit for bit.
         let xs_long: Vec<f32> = (0..1000).map(|i| (i as f32 - 500.0) * 0.017).collect();
-        assert_eq!(tanh_vec(&xs_long), tanh_vec_base(&xs_long));
-        assert_eq!(
-            tanh_grad_vec(&xs_long, &xs_long),
-            tanh_grad_vec_base(&xs_long, &xs_long)
-        );
+        let mut base = xs_long.clone();
+        tanh_in_place(&mut base);
+        assert_eq!(tanh_vec(&xs_long), base);
+        let mut base = xs_long.clone();
+        tanh_backward_base(&mut base, &xs_long);
+        assert_eq!(tanh_grad_vec(&xs_long, &xs_long), base);
         // d/dx sum(3 · tanh(x)) = 3 (1 − tanh²(x)).
         let loss = (tanh(x.as_tensor()).unwrap() * 3.0)
             .unwrap()

@@ -303,13 +303,15 @@ pub struct BenchTrainArgs {
     /// (`ratio_vs_ppo`).
     #[arg(long, default_value = "ppo", value_parser = |s: &str| s.parse::<crate::config::Algo>())]
     pub algo: crate::config::Algo,
-    /// Seconds of training (and again of the no-learning baseline).
+    /// Seconds of training (and again of the no-learning baseline, and of the PPO baseline),
+    /// each in two windows of half of it, in A B B A order against drift.
     #[arg(long, default_value_t = 20.0, value_parser = parse_seconds)]
     pub seconds: f64,
     /// The actors' shape, as in `train`.
     #[command(flatten)]
     pub actor: settings::ActorSettings,
-    /// Run directory for the training part [default: a temporary directory].
+    /// Run directory for the training part (the windows in `1`, `2`, `ppo-1`, `ppo-2`)
+    /// [default: a temporary directory].
     #[arg(long)]
     pub run_dir: Option<PathBuf>,
     /// Print JSON.

@@ -1,22 +1,26 @@
 //! `trgail bench train`: training end to end over zenoh against its own no-learning limit
 //! and, for an imitation algorithm, against PPO.
 //!
-//! Measurements in the same run:
+//! Measurements in the same run, each in two windows of `--seconds / 2` in A B B A order
+//! (pure env, end to end, [PPO, PPO, end to end,] pure env), so a drift in the machine's
+//! speed hits both sides of a ratio alike:
 //! - **end to end**: the embedded training (learner + actors, each with its
-//!   own zenoh session on loopback) for `--seconds`; `env_steps_per_s` counts
-//!   the env steps the learner consumed;
+//!   own zenoh session on loopback); `env_steps_per_s` counts the env steps the learner
+//!   consumed from its first update to its last, over both windows (the start-up before the
+//!   first update, a fixed cost, is `windows.startup_s`);
 //! - **pure env**: the same actors (same envs, threads and policy inference
-//!   with the initial snapshot), stepping for `--seconds` with no learning
-//!   and no transport;
+//!   with the initial snapshot), stepping with no learning and no transport;
 //! - with `--algo trgail|gail|bc+ppo`: the same end-to-end run with `--algo ppo` as the
 //!   baseline, and `ratio_vs_ppo` (the discriminator must not be the bottleneck).
 //!
-//! The JSON also shows where the time went (`profile`): the learner's wall seconds by phase
+//! The JSON also shows where the time went in the first end-to-end window (`profile`): the
+//! learner's wall seconds by phase
 //! (waiting for fragments, scoring them with D, the update's prep / shuffle / forward /
 //! backward / optimizer, publishing, reporting), the actors' inference / env stepping /
 //! publishing / waiting seconds, the discriminator's training and publishing, and every
 //! role's CPU seconds against the process's. `roofline` sets the update's GFLOP/s against
-//! candle's matrix multiply on the same shapes, measured in the same run.
+//! bare loops of the same matrix products (candle's matmul and the learner's own kernels),
+//! measured first in the same run.
 
 use super::print_json;
 use crate::run::embedded::train_embedded;
@@ -55,19 +59,38 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
             tmp.clone()
         }
     };
-    let pure = pure_env_steps_per_s(&cfg, args.seconds)?;
-    let summary = timed_run(&cfg, &run_dir, args.seconds)?;
-    let e2e = summary["env_steps_per_s"].as_f64().unwrap_or(0.0);
+    // The roofline first, in a process with nothing else running yet.
+    let spec = NetSpec { obs_dim: OBS_DIM as u32, act_dim: ACT_DIM as u32, hidden: cfg.ppo.hidden.clone(), ..NetSpec::default() };
+    let rows = cfg.samples_per_update().div_ceil(cfg.ppo.num_minibatches.max(1));
+    let gemm = Gemm {
+        candle: super::roofline::gemm_gflops(&spec, rows, 2.0)?,
+        host: super::roofline::host_gemm_gflops(&spec, rows, 2.0),
+    };
+    // A B B A: two windows of half the time each, so a linear drift of the machine's speed
+    // (this VM's drifts ±15% within minutes) hits both sides alike.
+    let half = args.seconds / 2.0;
+    let pure_a = pure_env_steps_per_s(&cfg, half)?;
+    let first = timed_run(&cfg, &run_dir.join("1"), half)?;
+    let ppo_cfg = TrainConfig { algo: Algo::Ppo, ..cfg.clone() };
     let baseline = if cfg.algo == Algo::Ppo {
         None
     } else {
-        let ppo_cfg = TrainConfig { algo: Algo::Ppo, ..cfg.clone() };
-        let s = timed_run(&ppo_cfg, &run_dir.join("ppo-baseline"), args.seconds)?;
-        Some(s["env_steps_per_s"].as_f64().unwrap_or(0.0))
+        let b1 = timed_run(&ppo_cfg, &run_dir.join("ppo-1"), half)?;
+        let b2 = timed_run(&ppo_cfg, &run_dir.join("ppo-2"), half)?;
+        Some([steps_per_s(&[&b1]), steps_per_s(&[&b2]), steps_per_s(&[&b1, &b2])])
     };
-    let spec = NetSpec { obs_dim: OBS_DIM as u32, act_dim: ACT_DIM as u32, hidden: cfg.ppo.hidden.clone(), ..NetSpec::default() };
-    let rows = cfg.samples_per_update().div_ceil(cfg.ppo.num_minibatches.max(1));
-    let gemm = super::roofline::gemm_gflops(&spec, rows, 2.0)?;
+    let second = timed_run(&cfg, &run_dir.join("2"), half)?;
+    let pure_b = pure_env_steps_per_s(&cfg, half)?;
+    let pure = (pure_a + pure_b) / 2.0;
+    let e2e = steps_per_s(&[&first, &second]);
+    let windows = json!({
+        "pure_env_steps_per_s": [pure_a, pure_b],
+        "env_steps_per_s": [steps_per_s(&[&first]), steps_per_s(&[&second])],
+        "startup_s": [first["startup_s"].clone(), second["startup_s"].clone()],
+        "ppo_env_steps_per_s": baseline.map(|b| [b[0], b[1]]),
+    });
+    let baseline = baseline.map(|b| b[2]);
+    let summary = first;
     let mut v = json!({
         "task": args.task.name(),
         "algo": cfg.algo.name(),
@@ -79,8 +102,9 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
         "env_steps_per_s": e2e,
         "pure_env_steps_per_s": pure,
         "ratio": e2e / pure,
-        "env_steps": summary["env_steps"],
-        "updates": summary["updates"],
+        "env_steps": summary["env_steps"].as_u64().unwrap_or(0) + second["env_steps"].as_u64().unwrap_or(0),
+        "updates": summary["updates"].as_u64().unwrap_or(0) + second["updates"].as_u64().unwrap_or(0),
+        "windows": windows,
         "profile": profile(&summary),
         "roofline": roofline(&summary["profile"], &spec, rows, gemm),
     });
@@ -130,8 +154,17 @@ fn profile(summary: &Value) -> Value {
     })
 }
 
-/// The update's throughput against candle's GEMM on the same shapes (`gemm` GFLOP/s).
-fn roofline(learner: &Value, spec: &NetSpec, rows: usize, gemm: f64) -> Value {
+/// GFLOP/s of bare matrix-product loops on the update's shapes, measured in the same run.
+struct Gemm {
+    /// candle's matmul.
+    candle: f64,
+    /// The learner's own kernels (`trgail_nets::gemm`).
+    host: f64,
+}
+
+/// The update's throughput against bare GEMM loops on the same shapes: the faster of the two
+/// is the roofline.
+fn roofline(learner: &Value, spec: &NetSpec, rows: usize, gemm: Gemm) -> Value {
     let f = |k: &str| learner[k].as_f64().unwrap_or(0.0);
     let t = &learner["update"];
     let fb = t["forward_s"].as_f64().unwrap_or(0.0) + t["backward_s"].as_f64().unwrap_or(0.0);
@@ -144,9 +177,41 @@ fn roofline(learner: &Value, spec: &NetSpec, rows: usize, gemm: f64) -> Value {
         "sample_epochs_per_update_s": sample_epochs / f("update_s").max(1e-9),
         "update_gflops": update_gflops,
         "forward_backward_gflops": flops / fb.max(1e-9) / 1e9,
-        "gemm_gflops": gemm,
-        "update_fraction_of_gemm": update_gflops / gemm.max(1e-9),
+        "gemm_gflops": gemm.candle,
+        "host_gemm_gflops": gemm.host,
+        "host_gemm_isa": trgail_nets::gemm::Isa::detect().name(),
+        "roofline_gflops": gemm.candle.max(gemm.host),
+        "update_fraction_of_gemm": update_gflops / gemm.candle.max(gemm.host).max(1e-9),
+        "forward_backward_fraction_of_gemm": flops / fb.max(1e-9) / 1e9 / gemm.candle.max(gemm.host).max(1e-9),
     })
+}
+
+/// Env steps per second over several end-to-end windows together, from the first update
+/// to the last (the steady rate: the start-up, until the first update, is `startup_s`).
+fn steps_per_s(runs: &[&Value]) -> f64 {
+    let sum = |k: &str| runs.iter().map(|r| r[k].as_f64().unwrap_or(0.0)).sum::<f64>();
+    sum("steady_env_steps") / sum("steady_s").max(1e-9)
+}
+
+/// `(env steps, seconds)` between the first and the last row of a run's `metrics.csv`, and the
+/// wall seconds of its first row.
+fn steady_span(run_dir: &std::path::Path) -> anyhow::Result<(f64, f64, f64)> {
+    let path = run_dir.join("metrics.csv");
+    let text = std::fs::read_to_string(&path).map_err(|e| anyhow::anyhow!("reading {}: {e}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or_default().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).ok_or_else(|| anyhow::anyhow!("{} has no {name} column", path.display()));
+    let (steps, wall) = (col("env_steps")?, col("wall_s")?);
+    let rows: Vec<(f64, f64)> = lines
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            Some((f.get(steps)?.parse().ok()?, f.get(wall)?.parse().ok()?))
+        })
+        .collect();
+    match (rows.first(), rows.last()) {
+        (Some(a), Some(b)) if rows.len() >= 2 => Ok((b.0 - a.0, b.1 - a.1, a.1)),
+        _ => anyhow::bail!("{}: fewer than two updates in the window; give --seconds more", path.display()),
+    }
 }
 
 /// The embedded training of `cfg`, stopped after `seconds`; its summary gets the process's
@@ -164,6 +229,10 @@ fn timed_run(cfg: &TrainConfig, run_dir: &std::path::Path, seconds: f64) -> anyh
     let cpu = process_cpu_s();
     let mut summary = train_embedded(&ctx, None, false, stop)?;
     summary["process_cpu_s"] = json!(process_cpu_s() - cpu);
+    let (steps, secs, startup) = steady_span(run_dir)?;
+    summary["steady_env_steps"] = json!(steps);
+    summary["steady_s"] = json!(secs);
+    summary["startup_s"] = json!(startup);
     let _ = timer.join();
     Ok(summary)
 }

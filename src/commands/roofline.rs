@@ -1,10 +1,13 @@
 //! The learner's roofline for `trgail bench train`: how many FLOPs a PPO update does per
-//! sample and epoch, and how fast candle's own matrix multiply runs on exactly the update's
-//! shapes (one thread, as the learner runs), so the update's throughput can be read as a
-//! fraction of that limit.
+//! sample and epoch, and how fast a bare loop of matrix products runs on exactly the update's
+//! shapes (one thread, as the learner runs) — candle's matmul and the learner's own
+//! register-blocked kernels ([`trgail_nets::gemm`]) — so the update's throughput can be read
+//! as a fraction of that limit.
 
 use candle_core::{Device, Tensor};
+use rand::{Rng, SeedableRng};
 use std::time::Instant;
+use trgail_nets::gemm::{gemm, padded, RowMajor, Strided};
 use trgail_proto::NetSpec;
 
 /// The `(inputs, outputs)` of every linear layer of the policy and the value network.
@@ -19,33 +22,52 @@ pub fn layer_shapes(spec: &NetSpec) -> Vec<(usize, usize)> {
     out
 }
 
-/// FLOPs of one sample through one epoch of the update: per layer, the forward product
-/// and the two backward ones (input and weight gradients), 2 FLOPs per multiply-add each.
-/// Element-wise work (activations, loss, Adam) is left out: it is what a GEMM cannot show.
+/// FLOPs of one sample through one epoch of the update: per layer, the forward product and
+/// the weight gradient, and the input gradient for every layer but the first (whose input is
+/// data), 2 FLOPs per multiply-add each. Element-wise work (activations, loss, Adam) is left
+/// out: it is what a GEMM cannot show.
 pub fn update_flops_per_sample_epoch(spec: &NetSpec) -> f64 {
-    layer_shapes(spec).iter().map(|&(i, o)| 6.0 * (i * o) as f64).sum()
+    products(spec).iter().map(|p| 2.0 * (p.i * p.o) as f64 * if p.first { 2.0 } else { 3.0 }).sum()
+}
+
+/// One linear layer of the update: its shape and whether its input is the data.
+struct Layer {
+    i: usize,
+    o: usize,
+    first: bool,
+}
+
+fn products(spec: &NetSpec) -> Vec<Layer> {
+    let mut out = Vec::new();
+    let per_net = spec.hidden.len() + 1;
+    for (n, (i, o)) in layer_shapes(spec).into_iter().enumerate() {
+        out.push(Layer { i, o, first: n % per_net == 0 });
+    }
+    out
 }
 
 /// GFLOP/s of candle's matmul doing the update's products for `rows`-row minibatches
-/// (forward `x·Wᵀ`, backward `dY·W` and `dYᵀ·x` for every layer), looped for about
-/// `seconds`.
+/// (forward `x·Wᵀ`, backward `dYᵀ·x` for every layer and `dY·W` for all but the first),
+/// looped for about `seconds`.
 pub fn gemm_gflops(spec: &NetSpec, rows: usize, seconds: f64) -> candle_core::Result<f64> {
     let dev = Device::Cpu;
     let mut ops = Vec::new();
-    for (i, o) in layer_shapes(spec) {
+    for Layer { i, o, first } in products(spec) {
         let x = Tensor::randn(0f32, 1.0, (rows, i), &dev)?;
         let w = Tensor::randn(0f32, 1.0, (o, i), &dev)?;
         let dy = Tensor::randn(0f32, 1.0, (rows, o), &dev)?;
-        ops.push((x, w, dy));
+        ops.push((x, w, dy, first));
     }
     let per_round = update_flops_per_sample_epoch(spec) * rows as f64;
     let start = Instant::now();
     let mut rounds = 0u64;
     // As a linear layer and its backward pass multiply: through transposed views.
     while rounds == 0 || start.elapsed().as_secs_f64() < seconds {
-        for (x, w, dy) in &ops {
+        for (x, w, dy, first) in &ops {
             std::hint::black_box(x.matmul(&w.t()?)?);
-            std::hint::black_box(dy.matmul(w)?);
+            if !first {
+                std::hint::black_box(dy.matmul(w)?);
+            }
             std::hint::black_box(dy.t()?.matmul(x)?);
         }
         rounds += 1;
@@ -53,17 +75,55 @@ pub fn gemm_gflops(spec: &NetSpec, rows: usize, seconds: f64) -> candle_core::Re
     Ok(per_round * rounds as f64 / start.elapsed().as_secs_f64() / 1e9)
 }
 
+/// GFLOP/s of [`trgail_nets::gemm`] doing the same products as [`gemm_gflops`] in the
+/// learner's layouts (forward `X · Wᵀ` with `Wᵀ` stored and padded to whole vectors, `∂Y · W`,
+/// `∂Yᵀ · X`), looped for about `seconds`; FLOPs counted as there, without the padding.
+pub fn host_gemm_gflops(spec: &NetSpec, rows: usize, seconds: f64) -> f64 {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(1);
+    let mut r = |n: usize| -> Vec<f32> { (0..n).map(|_| rng.random_range(-1.0..1.0)).collect() };
+    // Per layer: X [rows × pad(i)], Wᵀ [i × pad(o)], W [o × i], ∂Y [rows × pad(o)], and the
+    // outputs Y [rows × pad(o)], ∂X [rows × pad(i)], ∂W [o × pad(i)].
+    let ops: Vec<_> = products(spec)
+        .into_iter()
+        .map(|Layer { i, o, first }| {
+            let (pi, po) = (padded(i), padded(o));
+            (i, o, first, r(rows * pi), r(i * po), r(o * i), r(rows * po))
+        })
+        .collect();
+    let mut out = vec![0.0f32; rows * ops.iter().map(|o| padded(o.0).max(padded(o.1))).max().unwrap_or(0)];
+    let mut dw = vec![0.0f32; ops.iter().map(|o| o.1 * padded(o.0)).max().unwrap_or(0)];
+    let per_round = update_flops_per_sample_epoch(spec) * rows as f64;
+    let start = Instant::now();
+    let mut rounds = 0u64;
+    while rounds == 0 || start.elapsed().as_secs_f64() < seconds {
+        for (i, o, first, x, wt, w, dy) in &ops {
+            let (pi, po) = (padded(*i), padded(*o));
+            gemm(Strided::rows(x, rows, *i, pi), RowMajor { data: wt, stride: po }, po, &mut out, po, None);
+            if !first {
+                gemm(Strided::rows(dy, rows, *o, po), RowMajor { data: w, stride: *i }, *i, &mut out, pi, None);
+            }
+            gemm(Strided::transposed(dy, *o, rows, po), RowMajor { data: x, stride: pi }, pi, &mut dw, pi, None);
+            std::hint::black_box((&out, &dw));
+        }
+        rounds += 1;
+    }
+    per_round * rounds as f64 / start.elapsed().as_secs_f64() / 1e9
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn the_default_networks_do_70k_flops_per_sample_and_epoch() {
+    fn the_default_networks_do_64k_flops_per_sample_and_epoch() {
         let spec = NetSpec::new(23, 7);
         assert_eq!(layer_shapes(&spec), [(23, 64), (64, 64), (64, 7), (23, 64), (64, 64), (64, 1)]);
-        // 6 × (23·64 + 64·64 + 64·7 + 23·64 + 64·64 + 64·1)
-        assert_eq!(update_flops_per_sample_epoch(&spec), 69_888.0);
+        // 6 × (23·64 + 64·64 + 64·7 + 23·64 + 64·64 + 64·1), less the two first layers' input
+        // gradients (2 × 2 · 23·64)
+        assert_eq!(update_flops_per_sample_epoch(&spec), 64_000.0);
         let g = gemm_gflops(&spec, 64, 0.01).unwrap();
         assert!(g.is_finite() && g > 0.0, "{g}");
+        let h = host_gemm_gflops(&spec, 64, 0.01);
+        assert!(h.is_finite() && h > 0.0, "{h}");
     }
 }
