@@ -38,6 +38,7 @@
 mod buffer;
 mod checkpoint;
 mod error;
+mod host_step;
 mod net;
 mod service;
 mod settings;

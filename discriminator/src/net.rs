@@ -86,9 +86,10 @@ impl DiscriminatorNet {
         self.act_dim
     }
 
-    /// The input tensor `[n, obs+act]`: rows of `obs_norm` (already normalized) followed by the
-    /// rows of `act` through [`disc_action`] (clipped to the control range and mapped onto [−1, 1]). The caller checked that both hold `n` whole rows.
-    pub fn input(&self, obs_norm: &[f32], act: &[f32], n: usize) -> Result<Tensor, DiscError> {
+    /// The input rows `[n × (obs+act)]` row-major: rows of `obs_norm` (already normalized)
+    /// followed by the rows of `act` through [`disc_action`] (clipped to the control range and
+    /// mapped onto [−1, 1]). The caller checked that both hold `n` whole rows.
+    pub fn input_rows(&self, obs_norm: &[f32], act: &[f32], n: usize) -> Vec<f32> {
         let width = self.obs_dim + self.act_dim;
         let mut x = Vec::with_capacity(n * width);
         for (o, a) in obs_norm
@@ -103,7 +104,13 @@ impl DiscriminatorNet {
                     .map(|(&v, (&lo, &hi))| disc_action(v, lo, hi)),
             );
         }
-        Ok(Tensor::from_vec(x, (n, width), &Device::Cpu)?)
+        x
+    }
+
+    /// [`Self::input_rows`] as a tensor `[n, obs+act]`.
+    pub fn input(&self, obs_norm: &[f32], act: &[f32], n: usize) -> Result<Tensor, DiscError> {
+        let width = self.obs_dim + self.act_dim;
+        Ok(Tensor::from_vec(self.input_rows(obs_norm, act, n), (n, width), &Device::Cpu)?)
     }
 
     /// x: `[B, obs+act]` (from [`Self::input`]) → logits `[B]`.

@@ -1,15 +1,16 @@
 //! [`Discriminator`]: the trainable GAIL discriminator and its data.
 
-use candle_core::{DType, Device, Tensor};
+use candle_core::DType;
 use candle_nn::VarMap;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
-use trgail_nets::{varmap_to_bytes, Adam, ObsNormalizer};
+use trgail_nets::{disc_layer_dims, disc_tensors, varmap_to_bytes, Adam, ObsNormalizer};
 use trgail_proto::{DiscriminatorSnapshot, Header, MAX_ACT_DIM, MAX_OBS_DIM};
 
 use crate::buffer::Transitions;
 use crate::error::DiscError;
+use crate::host_step::{HostStep, LossTerms};
 use crate::net::DiscriminatorNet;
 use crate::settings::DiscSettings;
 
@@ -97,6 +98,8 @@ pub struct Discriminator {
     net: DiscriminatorNet,
     pub(crate) obs_norm: ObsNormalizer,
     pub(crate) adam: Adam,
+    /// The training step's passes, on `adam`'s host copy of the weights.
+    host: HostStep,
     expert: Transitions,
     agent: Transitions,
     /// Draws the training batches; checkpoints save its exact position.
@@ -110,11 +113,6 @@ pub struct Discriminator {
 enum Set {
     Expert,
     Agent,
-}
-
-/// `softplus(x) = log(1 + eˣ)`, stably: `relu(x) + log(1 + e^{−|x|})`.
-fn softplus(x: &Tensor) -> candle_core::Result<Tensor> {
-    x.relu()? + (x.abs()?.neg()?.exp()? + 1.0)?.log()?
 }
 
 impl Discriminator {
@@ -138,6 +136,12 @@ impl Discriminator {
         };
         let adam = Adam::new(vars, DISC_ADAM_EPS)?;
         let act_dim = net.act_dim();
+        let in_dim = cfg.obs_dim + act_dim;
+        let host = HostStep::new(
+            &disc_layer_dims(in_dim, &cfg.settings.hidden),
+            &disc_tensors(in_dim, &cfg.settings.hidden),
+            &adam,
+        )?;
         Ok(Self {
             obs_norm: ObsNormalizer::new(cfg.obs_dim, cfg.settings.obs_clip),
             expert: Transitions::new(cfg.obs_dim, act_dim, None),
@@ -145,6 +149,7 @@ impl Discriminator {
             varmap,
             net,
             adam,
+            host,
             rng,
             version: 0,
             cfg,
@@ -232,36 +237,20 @@ impl Discriminator {
         self.agent
             .sample_into(half, &mut self.rng, &mut obs, &mut act);
         let n = 2 * half;
-        let x = self.net.input(&self.obs_norm.normalized(&obs), &act, n)?;
-        let expert_label = (1.0 - self.cfg.settings.label_smoothing) as f32;
-        let labels: Vec<f32> = (0..n).map(|i| if i < half { expert_label } else { 0.0 }).collect();
-        let y = Tensor::from_vec(labels, n, &Device::Cpu)?;
-
-        let (logits, input_grad) = if self.cfg.settings.grad_penalty > 0.0 {
-            let (l, g) = self.net.forward_with_input_grad(&x)?;
-            (l, Some(g))
-        } else {
-            (self.net.forward(&x)?, None)
+        let x = self.net.input_rows(&self.obs_norm.normalized(&obs), &act, n);
+        let s = &self.cfg.settings;
+        let terms = LossTerms {
+            rows: n,
+            half,
+            expert_label: (1.0 - s.label_smoothing) as f32,
+            entropy_bonus: s.entropy_bonus,
+            grad_penalty: s.grad_penalty,
         };
-        // BCE with logits: softplus(l) − y·l.
-        let bce = (softplus(&logits)? - (&logits * &y)?)?.mean_all()?;
-        let mut loss = bce;
-        if self.cfg.settings.entropy_bonus > 0.0 {
-            // Bernoulli entropy of σ(l): softplus(l) − l·σ(l).
-            let p = candle_nn::ops::sigmoid(&logits)?;
-            let ent = (softplus(&logits)? - (&logits * &p)?)?.mean_all()?;
-            loss = (loss - (ent * self.cfg.settings.entropy_bonus)?)?;
-        }
-        if let Some(g) = input_grad {
-            let gp = g.narrow(0, 0, half)?.sqr()?.sum(1)?.mean_all()?;
-            loss = (loss + (gp * self.cfg.settings.grad_penalty)?)?;
-        }
-        let grads = loss.backward()?;
-        self.adam
-            .step(&grads, lr, self.cfg.settings.max_grad_norm)?;
+        let (loss, l) = self.host.loss(&self.adam, &x, &terms);
+        self.adam.step_host(self.host.grads(), lr, s.max_grad_norm)?;
+        self.adam.write_vars()?;
         self.version += 1;
 
-        let l: Vec<f32> = logits.to_vec1()?;
         let (le, la) = l.split_at(half);
         let sig = |v: f32| 1.0 / (1.0 + (-v).exp());
         let frac = |xs: &[f32], f: &dyn Fn(f32) -> bool| {
@@ -269,7 +258,7 @@ impl Discriminator {
         };
         let mean_d = |xs: &[f32]| xs.iter().map(|&v| sig(v)).sum::<f32>() / xs.len().max(1) as f32;
         let m = Metrics {
-            loss: loss.to_scalar::<f32>()?,
+            loss,
             acc_expert: frac(le, &|v| v > 0.0),
             acc_agent: frac(la, &|v| v < 0.0),
             d_expert: mean_d(le),

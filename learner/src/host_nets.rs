@@ -9,7 +9,7 @@
 //! ∂L/∂μ, ∂L/∂log σ, ∂L/∂V ─ backward ─► every parameter's gradient, in Adam's order
 //! ```
 
-use trgail_nets::{gaussian, Adam, HostMlp, LayerGrads, LayerParams};
+use trgail_nets::{gaussian, with_layer_grads, Adam, HostMlp, LayerParams};
 use trgail_proto::NetSpec;
 
 use crate::error::LearnerError;
@@ -46,37 +46,18 @@ struct Net {
 
 impl Net {
     fn new(tensors: &[(String, Vec<usize>)], dims: &[(usize, usize)], adam: &Adam) -> Result<Self, LearnerError> {
-        let at = |name: &str| {
-            adam.position(name).ok_or_else(|| LearnerError::Config {
-                field: "optimizer",
-                reason: format!("has no parameter {name}"),
-            })
-        };
-        let layers = tensors
-            .chunks_exact(2)
-            .map(|wb| Ok((at(&wb[0].0)?, at(&wb[1].0)?)))
-            .collect::<Result<Vec<_>, LearnerError>>()?;
-        Ok(Self { mlp: HostMlp::new(dims), layers, d_out: Vec::new() })
+        Ok(Self { mlp: HostMlp::new(dims), layers: adam.layer_positions(tensors)?, d_out: Vec::new() })
     }
 
     fn params<'a>(&self, adam: &'a Adam) -> Vec<LayerParams<'a>> {
-        self.layers.iter().map(|&(w, b)| (adam.value(w), adam.value(b))).collect()
+        adam.layer_params(&self.layers)
     }
 
     /// This network's gradients from `self.d_out` into `grads` (the optimizer's order).
     fn backward(&mut self, adam: &Adam, x: &[f32], grads: &mut [Vec<f32>]) {
-        // Take each layer's two gradient buffers out of the list for the pass.
-        let mut taken: Vec<(Vec<f32>, Vec<f32>)> = self
-            .layers
-            .iter()
-            .map(|&(w, b)| (std::mem::take(&mut grads[w]), std::mem::take(&mut grads[b])))
-            .collect();
-        let mut views: Vec<LayerGrads> = taken.iter_mut().map(|(w, b)| (w.as_mut_slice(), b.as_mut_slice())).collect();
-        let params = self.params(adam);
-        self.mlp.backward(&params, x, &self.d_out, &mut views);
-        for (&(w, b), (gw, gb)) in self.layers.iter().zip(taken) {
-            (grads[w], grads[b]) = (gw, gb);
-        }
+        let params = adam.layer_params(&self.layers);
+        let (mlp, d_out) = (&mut self.mlp, &self.d_out);
+        with_layer_grads(grads, &self.layers, |views| mlp.backward(&params, x, d_out, views));
     }
 }
 

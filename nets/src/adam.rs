@@ -143,6 +143,18 @@ impl Adam {
         &self.params[i].value
     }
 
+    /// The positions of each layer's `(weight, bias)` in `tensors` (consecutive pairs, as
+    /// [`mlp_tensors`](trgail_proto::mlp_tensors) lists them), for [`Self::layer_params`].
+    pub fn layer_positions(&self, tensors: &[(String, Vec<usize>)]) -> Result<Vec<(usize, usize)>, NetError> {
+        let at = |name: &str| self.position(name).ok_or_else(|| NetError::MissingTensor { name: name.to_string() });
+        tensors.chunks_exact(2).map(|wb| Ok((at(&wb[0].0)?, at(&wb[1].0)?))).collect()
+    }
+
+    /// The current values of the layers at `positions` ([`Self::layer_positions`]).
+    pub fn layer_params(&self, positions: &[(usize, usize)]) -> Vec<crate::LayerParams<'_>> {
+        positions.iter().map(|&(w, b)| (self.value(w), self.value(b))).collect()
+    }
+
     /// How many parameters there are.
     pub fn len(&self) -> usize {
         self.params.len()

@@ -66,6 +66,17 @@ impl HostMlp {
         }
     }
 
+    /// Hidden layer `l`'s output (after tanh) of the last forward pass,
+    /// `[rows × padded(out_l)]`.
+    pub fn hidden(&self, l: usize) -> &[f32] {
+        &self.outs[l]
+    }
+
+    /// Layer `l`'s `Wᵀ` `[in × padded(out)]` as the last forward pass used it.
+    pub fn weight_t(&self, l: usize) -> &[f32] {
+        &self.wt[l]
+    }
+
     /// The input's width padded: the row stride [`Self::forward`] expects of `x`.
     pub fn input_stride(&self) -> usize {
         self.dims.first().map_or(0, |&(i, _)| padded(i))
@@ -140,6 +151,13 @@ impl HostMlp {
     ///
     /// As [`Self::forward`]; also if `grads` do not fit the layers.
     pub fn backward(&mut self, params: &[LayerParams], x: &[f32], d_out: &[f32], grads: &mut [LayerGrads]) {
+        self.backward_with(params, x, d_out, &[], grads);
+    }
+
+    /// [`Self::backward`] for a loss that also depends on the hidden activations directly:
+    /// `extra[l]` (`[rows × padded(out_l)]`, or empty for none) is added to ∂L/∂H_l before it
+    /// goes back through that layer's tanh. A gradient penalty on ∂logit/∂x needs it.
+    pub fn backward_with(&mut self, params: &[LayerParams], x: &[f32], d_out: &[f32], extra: &[&[f32]], grads: &mut [LayerGrads]) {
         assert!(params.len() == self.dims.len() && grads.len() == self.dims.len(), "host MLP: one gradient per layer");
         let rows = self.rows;
         let (mut cur, mut next) = (std::mem::take(&mut self.grad_a), std::mem::take(&mut self.grad_b));
@@ -176,12 +194,35 @@ impl HostMlp {
                 // ∂H_in = ∂Z · W, then through the tanh that made H_in.
                 let w = params[l].0;
                 gemm(Strided::rows(dz, rows, output, ld_out), RowMajor { data: w, stride: input }, input, &mut next, ld_in, None);
+                if let Some(add) = extra.get(l - 1).filter(|e| !e.is_empty()) {
+                    for (g, &e) in next[..rows * ld_in].iter_mut().zip(*add) {
+                        *g += e;
+                    }
+                }
                 tanh_backward_in_place(&mut next[..rows * ld_in], &self.outs[l - 1][..rows * ld_in]);
                 std::mem::swap(&mut cur, &mut next);
             }
         }
         (self.grad_a, self.grad_b) = (cur, next);
     }
+}
+
+/// Runs `f` on the layers' gradient buffers at `positions` (`(weight, bias)` indices into
+/// `grads`, one pair per layer, as [`Adam::layer_positions`](crate::Adam::layer_positions)
+/// gives them), as the [`LayerGrads`] that [`HostMlp::backward`] fills.
+///
+/// # Panics
+///
+/// If a position is out of `grads`.
+pub fn with_layer_grads<R>(grads: &mut [Vec<f32>], positions: &[(usize, usize)], f: impl FnOnce(&mut [LayerGrads]) -> R) -> R {
+    let mut taken: Vec<(Vec<f32>, Vec<f32>)> =
+        positions.iter().map(|&(w, b)| (std::mem::take(&mut grads[w]), std::mem::take(&mut grads[b]))).collect();
+    let mut views: Vec<LayerGrads> = taken.iter_mut().map(|(w, b)| (w.as_mut_slice(), b.as_mut_slice())).collect();
+    let out = f(&mut views);
+    for (&(w, b), (gw, gb)) in positions.iter().zip(taken) {
+        (grads[w], grads[b]) = (gw, gb);
+    }
+    out
 }
 
 #[cfg(test)]

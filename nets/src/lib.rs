@@ -70,7 +70,7 @@ pub use adam::{Adam, BETA1, BETA2};
 pub use checkpoint::CheckpointError;
 pub use disc::{disc_action, disc_layer_dims, disc_tensors, DiscScorer, DISC_HEAD, DISC_PREFIX};
 pub use error::NetError;
-pub use host_mlp::{HostMlp, LayerGrads, LayerParams};
+pub use host_mlp::{with_layer_grads, HostMlp, LayerGrads, LayerParams};
 pub use inference::InferencePolicy;
 pub use init::{init_mlp, orthogonal, HIDDEN_GAIN, POLICY_HEAD_GAIN, VALUE_HEAD_GAIN};
 pub use layers::{Linear, Mlp};
