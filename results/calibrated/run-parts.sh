@@ -17,5 +17,6 @@ case $part in
   6|all) run --tasks thrower --trajectories 15 --algos trgail:adaptive --seeds 2 ;;&
   7|all) run --tasks striker --trajectories 5,15 --algos trgail --seeds 2 ;;&
   8|all) run --tasks striker --trajectories 5,10,15 --algos trgail --seeds 3 ;;&
+  9|all) run --tasks thrower --trajectories 15 --algos trgail:adaptive --seeds 3 ;;&
   *) ;;
 esac
