@@ -18,7 +18,7 @@
 //! [`HostMlp::backward_with`] adds on the way back; `∂w += Σ_rows Ḡ_L`). The tests hold all
 //! of it equal to candle's autograd of the same loss.
 
-use trgail_nets::gemm::{gemm, padded, RowMajor, Strided};
+use trgail_nets::gemm::{gemm, pad_rows, padded, RowMajor, Strided};
 use trgail_nets::{with_layer_grads, Adam, HostMlp};
 
 use crate::error::DiscError;
@@ -84,11 +84,7 @@ impl HostStep {
     pub fn loss(&mut self, adam: &Adam, x: &[f32], t: &LossTerms) -> (f32, Vec<f32>) {
         let (n, half) = (t.rows, t.half.min(t.rows));
         let width = self.dims[0].0;
-        let stride = self.mlp.input_stride();
-        self.x.resize(n * stride, 0.0);
-        for (dst, src) in self.x.chunks_exact_mut(stride).zip(x.chunks_exact(width)) {
-            dst[..width].copy_from_slice(src);
-        }
+        pad_rows(x.chunks_exact(width).take(n), self.mlp.input_stride(), &mut self.x);
         let params = adam.layer_params(&self.layers);
         let so = self.mlp.output_stride();
         let logits: Vec<f32> = self.mlp.forward(&params, &self.x, n).chunks_exact(so).map(|r| r[0]).collect();
@@ -218,11 +214,7 @@ impl HostStep {
         if ld == input {
             return w;
         }
-        self.w0.clear();
-        self.w0.resize(output * ld, 0.0);
-        for (dst, src) in self.w0.chunks_exact_mut(ld).zip(w.chunks_exact(input)) {
-            dst[..input].copy_from_slice(src);
-        }
+        pad_rows(w.chunks_exact(input).take(output), ld, &mut self.w0);
         &self.w0
     }
 

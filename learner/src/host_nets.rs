@@ -9,6 +9,7 @@
 //! ∂L/∂μ, ∂L/∂log σ, ∂L/∂V ─ backward ─► every parameter's gradient, in Adam's order
 //! ```
 
+use trgail_nets::gemm::pad_rows;
 use trgail_nets::{gaussian, with_layer_grads, Adam, HostMlp, LayerParams};
 use trgail_proto::NetSpec;
 
@@ -119,11 +120,7 @@ impl HostNets {
     pub fn load_rows(&mut self, obs: &[f32], rows: &[u32]) {
         let (od, stride) = (self.obs_dim, self.policy.mlp.input_stride());
         self.rows = rows.len();
-        self.x.resize(rows.len() * stride, 0.0);
-        for (dst, &r) in self.x.chunks_exact_mut(stride).zip(rows) {
-            let r = r as usize;
-            dst[..od].copy_from_slice(&obs[r * od..(r + 1) * od]);
-        }
+        pad_rows(rows.iter().map(|&r| &obs[r as usize * od..(r as usize + 1) * od]), stride, &mut self.x);
     }
 
     /// The forward pass of both networks on the loaded rows, with the optimizer's current
@@ -185,10 +182,7 @@ impl HostNets {
         let mut out = Vec::with_capacity(obs.len() / od.max(1));
         for chunk in obs.chunks(VALUE_CHUNK * od.max(1)) {
             let rows = chunk.len() / od.max(1);
-            self.x.resize(rows * stride, 0.0);
-            for (dst, src) in self.x.chunks_exact_mut(stride).zip(chunk.chunks_exact(od.max(1))) {
-                dst[..od].copy_from_slice(src);
-            }
+            pad_rows(chunk.chunks_exact(od.max(1)), stride, &mut self.x);
             let y = self.value.mlp.forward(&params, &self.x, rows);
             out.extend(y.chunks_exact(so).map(|row| row[0]));
         }
@@ -220,11 +214,7 @@ impl HostNets {
     pub fn backward(&mut self, adam: &Adam, d_mean: &[f32], d_values: &[f32], d_log_std: &[f32]) -> &[Vec<f32>] {
         let (rows, ad) = (self.rows, self.act_dim);
         assert!(d_mean.len() == rows * ad && d_values.len() == rows && d_log_std.len() == ad, "host nets: gradient shapes");
-        let so = self.policy.mlp.output_stride();
-        self.policy.d_out.resize(rows * so, 0.0);
-        for (dst, src) in self.policy.d_out.chunks_exact_mut(so).zip(d_mean.chunks_exact(ad)) {
-            dst[..ad].copy_from_slice(src);
-        }
+        pad_rows(d_mean.chunks_exact(ad), self.policy.mlp.output_stride(), &mut self.policy.d_out);
         let so = self.value.mlp.output_stride();
         self.value.d_out.resize(rows * so, 0.0);
         for (dst, &g) in self.value.d_out.chunks_exact_mut(so).zip(d_values) {

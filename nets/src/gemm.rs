@@ -290,6 +290,22 @@ pub fn padded(n: usize) -> usize {
     n.div_ceil(16) * 16
 }
 
+/// Lays `rows` out in `dst` `stride` apart (each row at the start of its slot, the rest of
+/// the slot 0): the padded layout [`gemm`] and [`HostMlp`](crate::HostMlp) work on. `dst`
+/// ends up `stride × rows` long.
+///
+/// # Panics
+///
+/// If a row is longer than `stride`.
+pub fn pad_rows<'a>(rows: impl IntoIterator<Item = &'a [f32]>, stride: usize, dst: &mut Vec<f32>) {
+    dst.clear();
+    for row in rows {
+        assert!(row.len() <= stride, "pad_rows: a row of {} is wider than the stride {stride}", row.len());
+        dst.extend_from_slice(row);
+        dst.resize(dst.len() + stride - row.len(), 0.0);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -377,5 +393,8 @@ mod tests {
     #[test]
     fn padding_rounds_up_to_sixteen() {
         assert_eq!((padded(1), padded(16), padded(23), padded(64)), (16, 16, 32, 64));
+        let mut dst = vec![9.0; 7];
+        pad_rows([&[1.0f32, 2.0][..], &[3.0][..]], 3, &mut dst);
+        assert_eq!(dst, [1.0, 2.0, 0.0, 3.0, 0.0, 0.0]);
     }
 }
