@@ -53,11 +53,17 @@ fn every_role_is_killed_once_and_the_run_finishes() {
 
     // 2. The discriminator dies and resumes from its checkpoint.
     run.wait(bound, "a discriminator checkpoint", |r| r.dir.join("disc/latest/meta.json").is_file());
-    let d = run.disc_version();
     run.kill("discriminator");
+    // metrics.csv lags what the discriminator published by an update or so: read the version
+    // the learner holds once it has updated twice more with the discriminator gone, so a rise
+    // above it can only come from the restarted one.
+    let v = run.version();
+    run.wait(bound, "two updates without the discriminator", |r| r.version() >= v + 2);
+    let d = run.disc_version();
     run.discriminator();
-    let s = run.wait(bound, "disc_version to rise after the restart", |r| r.disc_version() > d);
-    assert!(run.log("discriminator").contains("discriminator resumed from"), "{}", run.log("discriminator"));
+    let s = run.wait(bound, "the restarted discriminator's resume and disc_version to rise", |r| {
+        r.log("discriminator").contains("discriminator resumed from") && r.disc_version() > d
+    });
     eprintln!("discriminator killed and resumed, disc_version above {d} again: {s:.2} s");
 
     // 3. The router dies and comes back on the same port.

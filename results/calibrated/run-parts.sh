@@ -18,5 +18,6 @@ case $part in
   7|all) run --tasks striker --trajectories 5,15 --algos trgail --seeds 2 ;;&
   8|all) run --tasks striker --trajectories 5,10,15 --algos trgail --seeds 3 ;;&
   9|all) run --tasks thrower --trajectories 15 --algos trgail:adaptive --seeds 3 ;;&
+  10|all) run --tasks thrower --trajectories 15 --algos gail,trgail --seeds 3 ;;&
   *) ;;
 esac
