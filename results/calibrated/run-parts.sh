@@ -19,5 +19,7 @@ case $part in
   8|all) run --tasks striker --trajectories 5,10,15 --algos trgail --seeds 3 ;;&
   9|all) run --tasks thrower --trajectories 15 --algos trgail:adaptive --seeds 3 ;;&
   10|all) run --tasks thrower --trajectories 15 --algos gail,trgail --seeds 3 ;;&
+  11|all) run --tasks thrower --trajectories 5,10 --algos trgail --seeds 3 ;;&
+  12|all) run --tasks thrower --trajectories 15 --algos trgail:paper-weighting,ppo --seeds 3 ;;&
   *) ;;
 esac
