@@ -22,5 +22,6 @@ case $part in
   11|all) run --tasks thrower --trajectories 5,10 --algos trgail --seeds 3 ;;&
   12|all) run --tasks thrower --trajectories 15 --algos trgail:paper-weighting,ppo --seeds 3 ;;&
   13|all) run --tasks striker --trajectories 15 --algos gail,ppo --seeds 3 ;;&
+  14|all) run --tasks striker --trajectories 5,10 --algos gail --seeds 3 ;;&
   *) ;;
 esac
