@@ -23,5 +23,6 @@ case $part in
   12|all) run --tasks thrower --trajectories 15 --algos trgail:paper-weighting,ppo --seeds 3 ;;&
   13|all) run --tasks striker --trajectories 15 --algos gail,ppo --seeds 3 ;;&
   14|all) run --tasks striker --trajectories 5,10 --algos gail --seeds 3 ;;&
+  15|all) run --tasks pusher --trajectories 5,10,15 --algos trgail --seeds 3 ;;&
   *) ;;
 esac
