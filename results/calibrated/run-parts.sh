@@ -24,5 +24,6 @@ case $part in
   13|all) run --tasks striker --trajectories 15 --algos gail,ppo --seeds 3 ;;&
   14|all) run --tasks striker --trajectories 5,10 --algos gail --seeds 3 ;;&
   15|all) run --tasks pusher --trajectories 5,10,15 --algos trgail --seeds 3 ;;&
+  16|all) run --tasks pusher --trajectories 15 --algos gail --seeds 3 ;;&
   *) ;;
 esac
