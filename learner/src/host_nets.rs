@@ -215,11 +215,7 @@ impl HostNets {
         let (rows, ad) = (self.rows, self.act_dim);
         assert!(d_mean.len() == rows * ad && d_values.len() == rows && d_log_std.len() == ad, "host nets: gradient shapes");
         pad_rows(d_mean.chunks_exact(ad), self.policy.mlp.output_stride(), &mut self.policy.d_out);
-        let so = self.value.mlp.output_stride();
-        self.value.d_out.resize(rows * so, 0.0);
-        for (dst, &g) in self.value.d_out.chunks_exact_mut(so).zip(d_values) {
-            dst[0] = g;
-        }
+        pad_rows(d_values.chunks_exact(1), self.value.mlp.output_stride(), &mut self.value.d_out);
         self.policy.backward(adam, &self.x, &mut self.grads);
         self.value.backward(adam, &self.x, &mut self.grads);
         self.grads[self.log_std].copy_from_slice(d_log_std);
