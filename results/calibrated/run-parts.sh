@@ -7,6 +7,8 @@ cd "$(dirname "$0")/../.."
 bin=${TRGAIL:-target/release/trgail}
 out=results/calibrated
 run() { "$bin" experiment paper --out "$out" --steps 3000000 "$@"; }
+# Thrower at 5M steps (the budget the issue allows it; its 3M curves were still rising).
+run_5m() { "$bin" experiment paper --out "$out/thrower-5m" --tasks thrower --steps 5000000 "$@"; }
 part=${1:-all}
 case $part in
   1|all) run --tasks thrower --trajectories 15 --algos gail,trgail --seeds 2 ;;&
@@ -25,5 +27,7 @@ case $part in
   14|all) run --tasks striker --trajectories 5,10 --algos gail --seeds 3 ;;&
   15|all) run --tasks pusher --trajectories 5,10,15 --algos trgail --seeds 3 ;;&
   16|all) run --tasks pusher --trajectories 15 --algos gail --seeds 3 ;;&
+  17|all) run --tasks pusher,striker,thrower --trajectories 1,5,10,15 --algos bc --seeds 3 ;;&
+  18|all) run_5m --trajectories 15 --algos gail,trgail --seeds 3 ;;&
   *) ;;
 esac
