@@ -18,7 +18,7 @@
 //! [`HostMlp::backward_with`] adds on the way back; `∂w += Σ_rows Ḡ_L`). The tests hold all
 //! of it equal to candle's autograd of the same loss.
 
-use trgail_nets::gemm::{gemm, pad_rows, padded, RowMajor, Strided};
+use trgail_nets::gemm::{gemm, pad_rows, padded, zeroed, RowMajor, Strided};
 use trgail_nets::{with_layer_grads, Adam, HostMlp};
 
 use crate::error::DiscError;
@@ -57,7 +57,13 @@ pub struct HostStep {
     extra: Vec<Vec<f32>>,
     /// The first layer's weight with rows padded to whole vectors.
     w0: Vec<f32>,
+    /// Scratch of the penalty's backward chain (`Ḡ`, `D̄`) and its weight gradients, kept
+    /// between steps so a step allocates nothing once the shapes have been seen.
+    g_bar: Vec<f32>,
+    d_bar: Vec<f32>,
+    dw: Vec<f32>,
 }
+
 
 impl HostStep {
     /// The passes of a discriminator with layers `dims` whose parameters `adam` optimizes
@@ -75,6 +81,9 @@ impl HostStep {
             d: Vec::new(),
             extra: Vec::new(),
             w0: Vec::new(),
+            g_bar: Vec::new(),
+            d_bar: Vec::new(),
+            dw: Vec::new(),
         })
     }
 
@@ -132,8 +141,7 @@ impl HostStep {
         // G_L = w on every expert row.
         let ld_l = padded(self.dims[hidden].0);
         let g_top = &mut self.g[hidden];
-        g_top.clear();
-        g_top.resize(half * ld_l, 0.0);
+        zeroed(g_top, half * ld_l);
         for row in g_top.chunks_exact_mut(ld_l) {
             row[..w_head.len()].copy_from_slice(w_head);
         }
@@ -141,10 +149,12 @@ impl HostStep {
         for l in (1..=hidden).rev() {
             let (input, output) = self.dims[l - 1];
             let (ld_out, ld_in) = (padded(output), padded(input));
-            let h = self.mlp.hidden(l - 1);
-            let d: Vec<f32> = self.g[l].iter().zip(h).map(|(&g, &y)| g * (1.0 - y * y)).collect();
+            let mut d = std::mem::take(&mut self.d[l]);
+            d.clear();
+            d.extend(self.g[l].iter().zip(self.mlp.hidden(l - 1)).map(|(&g, &y)| g * (1.0 - y * y)));
+            let mut below = std::mem::take(&mut self.g[l - 1]);
+            zeroed(&mut below, half * ld_in);
             let w = self.padded_weight(params, l - 1);
-            let mut below = vec![0.0f32; half * ld_in];
             gemm(Strided::rows(&d, half, output, ld_out), RowMajor { data: w, stride: ld_in }, ld_in, &mut below, ld_in, None);
             self.d[l] = d;
             self.g[l - 1] = below;
@@ -154,18 +164,22 @@ impl HostStep {
         let sq: f64 = self.g[0].chunks_exact(ld0).map(|r| r[..width].iter().map(|&v| f64::from(v) * f64::from(v)).sum::<f64>()).sum();
         // Back up the chain: Ḡ_0 = 2λ/half · G_0.
         let scale = (2.0 * lambda / half as f64) as f32;
-        let mut g_bar: Vec<f32> = self.g[0].iter().map(|&v| v * scale).collect();
+        let mut g_bar = std::mem::take(&mut self.g_bar);
+        g_bar.clear();
+        g_bar.extend(self.g[0].iter().map(|&v| v * scale));
+        let mut d_bar = std::mem::take(&mut self.d_bar);
         for l in 1..=hidden {
             let (input, output) = self.dims[l - 1];
             let (ld_out, ld_in) = (padded(output), padded(input));
             // D̄_l = Ḡ_{l−1} · W_lᵀ.
-            let mut d_bar = vec![0.0f32; half * ld_out];
+            zeroed(&mut d_bar, half * ld_out);
             gemm(Strided::rows(&g_bar, half, input, ld_in), RowMajor { data: self.mlp.weight_t(l - 1), stride: ld_out }, ld_out, &mut d_bar, ld_out, None);
             let h = self.mlp.hidden(l - 1);
             let extra = &mut self.extra[l - 1];
-            extra.clear();
-            extra.resize(n * ld_out, 0.0);
-            let mut next = vec![0.0f32; half * ld_out];
+            zeroed(extra, n * ld_out);
+            // G_{l−1} is spent (layer l − 1 used it already): its buffer takes Ḡ_l.
+            let mut next = std::mem::take(&mut self.g[l - 1]);
+            zeroed(&mut next, half * ld_out);
             for i in 0..half * ld_out {
                 let y = h[i];
                 next[i] = d_bar[i] * (1.0 - y * y);
@@ -174,8 +188,10 @@ impl HostStep {
             // Keep Ḡ_{l−1} for the weight gradient (∂W_l += D_lᵀ Ḡ_{l−1}).
             self.g[l - 1] = std::mem::replace(&mut g_bar, next);
         }
-        // Now g[l − 1] holds Ḡ_{l−1} for each layer l, and g_bar is Ḡ_L.
-        self.g[hidden] = g_bar;
+        // Now g[l − 1] holds Ḡ_{l−1} for each layer l, and g_bar is Ḡ_L; G_L's buffer is
+        // kept for the next step's Ḡ_0.
+        self.g_bar = std::mem::replace(&mut self.g[hidden], g_bar);
+        self.d_bar = d_bar;
         lambda * sq / half as f64
     }
 
@@ -186,10 +202,10 @@ impl HostStep {
         for l in 1..=hidden {
             let (input, output) = self.dims[l - 1];
             let (ld_out, ld_in) = (padded(output), padded(input));
-            let mut dw = vec![0.0f32; output * ld_in];
-            gemm(Strided::transposed(&self.d[l], output, half, ld_out), RowMajor { data: &self.g[l - 1], stride: ld_in }, ld_in, &mut dw, ld_in, None);
+            zeroed(&mut self.dw, output * ld_in);
+            gemm(Strided::transposed(&self.d[l], output, half, ld_out), RowMajor { data: &self.g[l - 1], stride: ld_in }, ld_in, &mut self.dw, ld_in, None);
             let dst = &mut self.grads[self.layers[l - 1].0];
-            for (row, src) in dst.chunks_exact_mut(input).zip(dw.chunks_exact(ld_in)) {
+            for (row, src) in dst.chunks_exact_mut(input).zip(self.dw.chunks_exact(ld_in)) {
                 for (a, &b) in row.iter_mut().zip(src) {
                     *a += b;
                 }

@@ -306,6 +306,13 @@ pub fn pad_rows<'a>(rows: impl IntoIterator<Item = &'a [f32]>, stride: usize, ds
     }
 }
 
+/// `buf` as `len` zeros, keeping its allocation (buffers reused between steps whose sizes
+/// vary grow to the largest and then stop allocating).
+pub fn zeroed(buf: &mut Vec<f32>, len: usize) {
+    buf.clear();
+    buf.resize(len, 0.0);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -17,7 +17,7 @@
 //!
 //! [`Mlp`]: crate::Mlp
 
-use crate::gemm::{gemm, padded, RowMajor, Strided};
+use crate::gemm::{gemm, padded, zeroed, RowMajor, Strided};
 use crate::tanh::{tanh_backward_in_place, tanh_into};
 
 /// One layer's parameters: weight `[out × in]` row-major, bias `[out]`.
@@ -92,14 +92,16 @@ impl HostMlp {
         if rows == self.rows {
             return;
         }
+        // Zeroed at the new size; the allocations stay (the row count alternates within an
+        // update: value chunks, then minibatches), so they only grow to the largest seen.
         self.rows = rows;
         for (out, &(_, o)) in self.outs.iter_mut().zip(&self.dims) {
-            *out = vec![0.0; rows * padded(o)];
+            zeroed(out, rows * padded(o));
         }
         let widest = self.dims.iter().map(|&(i, o)| padded(i).max(padded(o))).max().unwrap_or(0);
-        self.grad_a = vec![0.0; rows * widest];
-        self.z = vec![0.0; rows * widest];
-        self.grad_b = vec![0.0; rows * widest];
+        for buf in [&mut self.grad_a, &mut self.z, &mut self.grad_b] {
+            zeroed(buf, rows * widest);
+        }
     }
 
     /// The forward pass of `rows` rows of `x` (`[rows × input_stride]`, the first `in`
