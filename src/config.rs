@@ -28,9 +28,17 @@ pub enum Algo {
     #[serde(rename = "bc+ppo")]
     #[value(name = "bc+ppo")]
     BcPpo,
+    /// BC pretraining, then TRGAIL (task reward plus the imitation reward): not in the
+    /// paper, whose TRGAIL starts from scratch.
+    #[serde(rename = "trgail+bc")]
+    #[value(name = "trgail+bc")]
+    TrgailBc,
 }
 
 impl Algo {
+    /// Every algorithm, in the order help texts and tables list them.
+    pub const ALL: [Algo; 6] = [Algo::Trgail, Algo::Gail, Algo::Ppo, Algo::Bc, Algo::BcPpo, Algo::TrgailBc];
+
     /// The name used on the command line, in config files and in result tables.
     pub fn name(self) -> &'static str {
         match self {
@@ -39,12 +47,13 @@ impl Algo {
             Algo::Ppo => "ppo",
             Algo::Bc => "bc",
             Algo::BcPpo => "bc+ppo",
+            Algo::TrgailBc => "trgail+bc",
         }
     }
 
     /// Whether the run needs a discriminator (and so an expert stream).
     pub fn uses_discriminator(self) -> bool {
-        matches!(self, Algo::Trgail | Algo::Gail)
+        matches!(self, Algo::Trgail | Algo::Gail | Algo::TrgailBc)
     }
 
     /// Whether the run needs demonstrations at all.
@@ -54,7 +63,7 @@ impl Algo {
 
     /// Whether the learner behaviour-clones the demonstrations first.
     pub fn uses_bc(self) -> bool {
-        matches!(self, Algo::Bc | Algo::BcPpo)
+        matches!(self, Algo::Bc | Algo::BcPpo | Algo::TrgailBc)
     }
 
     /// Whether the run trains until `steps` env steps: every algorithm but bc, which runs
@@ -74,10 +83,10 @@ impl std::fmt::Display for Algo {
 impl std::str::FromStr for Algo {
     type Err = String;
     fn from_str(s: &str) -> Result<Algo, String> {
-        [Algo::Trgail, Algo::Gail, Algo::Ppo, Algo::Bc, Algo::BcPpo]
+        Algo::ALL
             .into_iter()
             .find(|a| a.name() == s)
-            .ok_or_else(|| format!("unknown algorithm {s:?}: expected trgail, gail, ppo, bc or bc+ppo"))
+            .ok_or_else(|| format!("unknown algorithm {s:?}: expected trgail, gail, ppo, bc, bc+ppo or trgail+bc"))
     }
 }
 
@@ -285,7 +294,7 @@ impl TrainConfig {
     pub fn weights(&self) -> (f64, f64) {
         let im = &self.imitation;
         match self.algo {
-            Algo::Trgail => (im.w_task, im.w_il),
+            Algo::Trgail | Algo::TrgailBc => (im.w_task, im.w_il),
             Algo::Gail => (0.0, im.w_il),
             Algo::Ppo | Algo::BcPpo => (im.w_task, 0.0),
             Algo::Bc => (0.0, 0.0),

@@ -82,7 +82,7 @@ fn learner_discriminator_and_expert_stream_exchange_over_zenoh_with_a_late_discr
 
 #[test]
 fn embedded_train_runs_every_algorithm() {
-    for algo in [Algo::Trgail, Algo::Gail, Algo::Ppo, Algo::Bc, Algo::BcPpo] {
+    for algo in Algo::ALL {
         let dir = temp_dir(&format!("algo-{}", algo.name().replace('+', "-")));
         let mut cfg = trgail_config(2048, 2);
         cfg.algo = algo;

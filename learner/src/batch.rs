@@ -201,6 +201,11 @@ pub fn permutation<R: Rng + ?Sized>(n: usize, rng: &mut R) -> Vec<u32> {
 
 /// The rows of `values` (rows of `width`) in the order of `perm`.
 pub(crate) fn gather_rows(values: &[f32], width: usize, perm: &[u32]) -> Vec<f32> {
+    if width == 1 {
+        // Scalars gathered directly: `extend_from_slice` of one element is a `memcpy` call
+        // each (2 % of an update in a profile, for the four per-sample columns).
+        return perm.iter().map(|&i| values[i as usize]).collect();
+    }
     let mut out = Vec::with_capacity(perm.len() * width);
     for &i in perm {
         let i = i as usize * width;

@@ -54,7 +54,8 @@ pub struct PaperArgs {
         default_value = "1,5,10,15"
     )]
     pub trajectories: Vec<usize>,
-    /// Rows, comma-separated: the algorithms trgail, gail, ppo, bc, bc+ppo, and the variants
+    /// Rows, comma-separated: the algorithms trgail, gail, ppo, bc, bc+ppo, trgail+bc (BC
+    /// pretraining, then TRGAIL: beyond the paper, not in the default grid), and the variants
     /// trgail:paper-weighting (w_il 1, ψ log D, the paper's weighting) and trgail:adaptive
     /// (the adaptive imitation schedule). ppo uses no demonstrations, so it runs once per task
     /// and seed and fills every column.

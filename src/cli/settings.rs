@@ -138,7 +138,7 @@ impl DemoArgs {
 /// The algorithm, its reward and budget, and the learner's hyper-parameters.
 #[derive(Debug, Clone, Args, Default)]
 pub struct AlgoArgs {
-    #[arg(long, value_parser = |s: &str| s.parse::<Algo>(), help = h("Algorithm: trgail (task + imitation reward), gail (imitation only), ppo (task reward only), bc (behaviour cloning), bc+ppo (BC, then PPO).", "algo"))]
+    #[arg(long, value_parser = |s: &str| s.parse::<Algo>(), help = h("Algorithm: trgail (task + imitation reward), gail (imitation only), ppo (task reward only), bc (behaviour cloning), bc+ppo (BC, then PPO), trgail+bc (BC, then TRGAIL).", "algo"))]
     pub algo: Option<Algo>,
     #[arg(long, value_parser = |s: &str| s.parse::<RewardKind>(), help = h("The environment reward used as r_task: task (binary achievement, the paper's) or dense (shaped; for training experts with --algo ppo).", "reward"))]
     pub reward: Option<RewardKind>,
@@ -150,7 +150,7 @@ pub struct AlgoArgs {
     pub il_schedule: Option<IlSchedule>,
     #[arg(long, help = h("ψ of D: log-d (the paper's log D), neg-log-1m-d (−log(1−D)) or logit.", "imitation.psi"))]
     pub psi: Option<Psi>,
-    #[arg(long, help = h("Behaviour-cloning gradient steps (bc, bc+ppo).", "bc.steps"))]
+    #[arg(long, help = h("Behaviour-cloning gradient steps (bc, bc+ppo, trgail+bc).", "bc.steps"))]
     pub bc_steps: Option<usize>,
     #[arg(long, help = h("Env steps to consume in total.", "steps"))]
     pub steps: Option<u64>,

@@ -22,7 +22,7 @@ use trgail_proto::{decode, PolicySnapshot};
 /// Evaluation rounds of a BC-only run (points of its learning curve).
 const BC_ROUNDS: usize = 10;
 
-/// Behaviour cloning for bc and bc+ppo: the demonstrations flattened, the actions clipped to
+/// Behaviour cloning for bc, bc+ppo and trgail+bc: the demonstrations flattened, the actions clipped to
 /// the task's control range (what the environment applies).
 fn bc_plan(cfg: &TrainConfig, tm: &TaskModel) -> anyhow::Result<Option<BcPlan>> {
     if !cfg.algo.uses_bc() {

@@ -328,9 +328,9 @@ fn paired<'a>(
 
 /// `cfg` as JSON without the settings its algorithm never reads, so that changing, say, the
 /// discriminator's defaults does not invalidate finished PPO or BC runs: the `[disc]` section
-/// matters only to trgail and gail, `[bc]` only to bc and bc+ppo, the demonstrations (`demos`,
-/// `demo_set`) only to the algorithms that use them, and of `[imitation]`
-/// trgail reads everything, gail all but `w_task`, ppo and bc+ppo only `w_task`, bc nothing;
+/// matters only to trgail, gail and trgail+bc, `[bc]` only to bc, bc+ppo and trgail+bc, the
+/// demonstrations (`demos`, `demo_set`) only to the algorithms that use them, and of
+/// `[imitation]` trgail and trgail+bc read everything, gail all but `w_task`, ppo and bc+ppo only `w_task`, bc nothing;
 /// bc does not read `steps` either (its length is `bc.steps`).
 pub(super) fn effective_settings(cfg: &TrainConfig) -> serde_json::Result<Value> {
     let mut v = serde_json::to_value(cfg)?;
@@ -349,7 +349,7 @@ pub(super) fn effective_settings(cfg: &TrainConfig) -> serde_json::Result<Value>
         obj.remove("steps");
     }
     match (cfg.algo, obj.get_mut("imitation")) {
-        (Algo::Trgail, _) | (_, None) => {}
+        (Algo::Trgail | Algo::TrgailBc, _) | (_, None) => {}
         (Algo::Gail, Some(Value::Object(im))) => {
             im.remove("w_task");
         }

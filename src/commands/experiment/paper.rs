@@ -5,7 +5,7 @@ use trgail_actor::Task;
 
 
 /// Table order of the algorithms.
-pub(super) const ALGO_ORDER: [Algo; 5] = [Algo::Trgail, Algo::Gail, Algo::Ppo, Algo::Bc, Algo::BcPpo];
+pub(super) const ALGO_ORDER: [Algo; 6] = Algo::ALL;
 
 /// The trajectory counts of the paper's table, in column order.
 pub(super) const PAPER_TRAJECTORIES: [usize; 4] = [1, 5, 10, 15];
