@@ -1,21 +1,26 @@
 #!/usr/bin/env python3
-"""Copies each task's "### Score" table of results/calibrated/paper-table.md into README.md
-between the <!-- calibrated-table --> markers, under a bold task heading with its budget."""
+"""Copies each task's "### Score" table of results/calibrated/paper-table.md (and of the
+grids beside it, such as thrower-5m/paper-table.md) into README.md between the
+<!-- calibrated-table --> markers, under a bold task heading with its budget."""
 import pathlib, re
 
 root = pathlib.Path(__file__).resolve().parents[2]
-table = (root / "results/calibrated/paper-table.md").read_text()
-budget = re.search(r"Budget (\d+) env steps", table)
-steps = f"{int(budget.group(1)) / 1e6:g}M" if budget else "?"
+here = root / "results/calibrated"
+tables = [here / "paper-table.md"] + sorted(here.glob("*/paper-table.md"))
 blocks = []
-for m in re.finditer(r"^## (\w+)\n(.*?)(?=^## |\Z)", table, re.S | re.M):
-    task, body = m.group(1), m.group(2)
-    score = re.search(r"### Score\n\n(.*?)\n\n", body, re.S)
-    if score:
-        blocks.append(f"**{task}, {steps} steps**\n\n{score.group(1).strip()}")
+for path in tables:
+    table = path.read_text()
+    budget = re.search(r"Budget (\d+) env steps", table)
+    steps = f"{int(budget.group(1)) / 1e6:g}M" if budget else "?"
+    where = "" if path.parent == here else f" (`{path.parent.relative_to(root)}/`)"
+    for m in re.finditer(r"^## (\w+)\n(.*?)(?=^## |\Z)", table, re.S | re.M):
+        task, body = m.group(1), m.group(2)
+        score = re.search(r"### Score\n\n(.*?)\n\n", body, re.S)
+        if score:
+            blocks.append(f"**{task}, {steps} steps**{where}\n\n{score.group(1).strip()}")
 readme = root / "README.md"
 text = readme.read_text()
 start, end = "<!-- calibrated-table -->\n", "<!-- /calibrated-table -->"
 i, j = text.index(start) + len(start), text.index(end)
 readme.write_text(text[:i] + "\n\n".join(blocks) + "\n" + text[j:])
-print(f"README: {len(blocks)} task tables")
+print(f"README: {len(blocks)} task tables from {len(tables)} grids")
