@@ -29,5 +29,8 @@ case $part in
   16|all) run --tasks pusher --trajectories 15 --algos gail --seeds 3 ;;&
   17|all) run --tasks pusher,striker,thrower --trajectories 1,5,10,15 --algos bc --seeds 3 ;;&
   18|all) run_5m --trajectories 15 --algos gail,trgail --seeds 3 ;;&
+  19|all) run_5m --trajectories 5,10 --algos trgail --seeds 3 ;;&
+  20|all) run --tasks pusher,striker --trajectories 1 --algos trgail --seeds 3 ;;&
+  21|all) run_5m --trajectories 15 --algos trgail --seed-list 3,4 ;;&
   *) ;;
 esac
