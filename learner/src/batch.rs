@@ -250,6 +250,15 @@ mod tests {
     use rand::SeedableRng;
 
     #[test]
+    fn gathered_rows_follow_the_permutation() {
+        let values: Vec<f32> = (0..12).map(|v| v as f32).collect();
+        let perm = [3u32, 0, 2, 1];
+        assert_eq!(gather_rows(&values[..4], 1, &perm), [3.0, 0.0, 2.0, 1.0]);
+        assert_eq!(gather_rows(&values, 3, &perm), [9.0, 10.0, 11.0, 0.0, 1.0, 2.0, 6.0, 7.0, 8.0, 3.0, 4.0, 5.0]);
+        assert!(gather_rows(&values, 1, &[]).is_empty());
+    }
+
+    #[test]
     fn ranges_cover_everything_once() {
         assert_eq!(minibatch_ranges(10, 3), [0..3, 3..6, 6..10]);
         assert_eq!(minibatch_ranges(2, 4), [0..1, 1..2]);
