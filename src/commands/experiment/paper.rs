@@ -1,11 +1,7 @@
-//! The paper's numbers (TASKS.md §10) and the table order of the algorithms.
+//! The paper's numbers (TASKS.md §10).
 
 use crate::config::Algo;
 use trgail_actor::Task;
-
-
-/// Table order of the algorithms.
-pub(super) const ALGO_ORDER: [Algo; 6] = Algo::ALL;
 
 /// The trajectory counts of the paper's table, in column order.
 pub(super) const PAPER_TRAJECTORIES: [usize; 4] = [1, 5, 10, 15];

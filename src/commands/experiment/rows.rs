@@ -7,7 +7,6 @@ use crate::config::Algo;
 use serde::{Deserialize, Serialize};
 use trgail_learner::{IlSchedule, Psi};
 
-use super::paper::ALGO_ORDER;
 use crate::config::TrainConfig;
 
 /// A named change of a run's settings.
@@ -95,7 +94,8 @@ impl Row {
 
     /// Table order: the algorithms' order, each followed by its variants.
     pub fn rank(&self) -> (usize, usize) {
-        let algo = ALGO_ORDER.iter().position(|&a| a == self.algo).unwrap_or(usize::MAX);
+        // Table order: the order of `Algo::ALL`.
+        let algo = Algo::ALL.iter().position(|&a| a == self.algo).unwrap_or(usize::MAX);
         let variant = self.variant.map_or(0, |v| 1 + Variant::ALL.iter().position(|&w| w == v).unwrap_or(0));
         (algo, variant)
     }
