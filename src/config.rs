@@ -86,7 +86,10 @@ impl std::str::FromStr for Algo {
         Algo::ALL
             .into_iter()
             .find(|a| a.name() == s)
-            .ok_or_else(|| format!("unknown algorithm {s:?}: expected trgail, gail, ppo, bc, bc+ppo or trgail+bc"))
+            .ok_or_else(|| {
+                let names: Vec<&str> = Algo::ALL.iter().map(|a| a.name()).collect();
+                format!("unknown algorithm {s:?}: expected one of {}", names.join(", "))
+            })
     }
 }
 

@@ -120,8 +120,10 @@ impl DiscriminatorNet {
 
     /// Logits `[B]` and `∂logit/∂x` `[B, obs+act]`, the latter written out analytically
     /// (back through the tanh layers with plain tensor ops) so a penalty on it can itself be
-    /// differentiated: candle has no double backward.
-    pub fn forward_with_input_grad(&self, x: &Tensor) -> Result<(Tensor, Tensor), DiscError> {
+    /// differentiated: candle has no double backward. The reference the host step's
+    /// gradient-penalty chain is tested against (training uses `HostStep`).
+    #[cfg(test)]
+    pub(crate) fn forward_with_input_grad(&self, x: &Tensor) -> Result<(Tensor, Tensor), DiscError> {
         let (logits, acts) = self.mlp.forward_hidden(x)?;
         let b = x.dim(0)?;
         let head = self.mlp.head().weight();

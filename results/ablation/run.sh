@@ -5,14 +5,15 @@
 #
 #   results/ablation/run.sh [VARIANT ...]     (default: every variant, in the order below)
 #   STEPS=1000000 SEEDS="0 1" TRGAIL=target/release/trgail CASES="striker trgail 10" results/ablation/run.sh
+#   OUT=results/ablation/runs-3m STEPS=3000000 CASES="thrower gail 15;thrower trgail 15" results/ablation/run.sh mean-gp10-ent
 #
-# Then `python3 results/ablation/table.py` prints the table (README, "Calibrating D").
+# Then `python3 results/ablation/table.py [OUT]` prints the table (README, "Calibrating D").
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 bin=${TRGAIL:-target/release/trgail}
 steps=${STEPS:-1000000}
 seeds=${SEEDS:-"0 1"}
-out=results/ablation/runs
+out=${OUT:-results/ablation/runs}
 
 # name|flags ({task} is replaced by the case's task)
 variants=(
@@ -31,6 +32,9 @@ variants=(
   "gp10-ent-wil1|--grad-penalty 10 --disc-entropy 0.001 --w-il 1"
   "gp10-ent-nlog1md|--grad-penalty 10 --disc-entropy 0.001 --psi neg-log-1m-d"
   "gp10-ent-logit|--grad-penalty 10 --disc-entropy 0.001 --psi logit"
+  "mean-gp10-ent|--demo-set mean --grad-penalty 10 --disc-entropy 0.001"
+  "sampled-gp1-ent|--demo-set sampled --grad-penalty 1 --disc-entropy 0.001"
+  "sampled-gp0-ent|--demo-set sampled --grad-penalty 0 --disc-entropy 0.001"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The ablation table of results/ablation/runs (see run.sh): per variant and case, the best
+"""The ablation table of results/ablation/runs, or of the directory given (see run.sh): per variant and case, the best
 policy's score on 100 deterministic episodes (mean ± sd over seeds, and each seed's), and the
 discriminator's state over the second half of each run (mean over metrics.csv rows): mean D
 on the learner's fresh batch (d_mean), mean D on expert rows (d_expert), the share of the
@@ -10,7 +10,7 @@ import statistics
 import sys
 from pathlib import Path
 
-root = Path(__file__).resolve().parent / "runs"
+root = Path(sys.argv[1]).resolve() if len(sys.argv) > 1 else Path(__file__).resolve().parent / "runs"
 order = [line.split('"')[1].split("|")[0] for line in (Path(__file__).parent / "run.sh").read_text().splitlines()
          if line.strip().startswith('"') and "|" in line]
 

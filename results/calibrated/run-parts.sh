@@ -32,5 +32,10 @@ case $part in
   19|all) run_5m --trajectories 5,10 --algos trgail --seeds 3 ;;&
   20|all) run --tasks pusher,striker --trajectories 1 --algos trgail --seeds 3 ;;&
   21|all) run_5m --trajectories 15 --algos trgail --seed-list 3,4 ;;&
+  22|all) run --tasks pusher --trajectories 15 --algos ppo --seeds 3 ;;&
+  23|all) run --tasks pusher --trajectories 1,5,10 --algos gail --seeds 3 ;;&
+  24|all) run --tasks striker --trajectories 1 --algos gail --seeds 3 ;;&
+  25|all) run_5m --trajectories 1 --algos trgail --seeds 3 ;;&
+  26|all) run --tasks pusher,striker --trajectories 1,5,10,15 --algos bc+ppo --seeds 3 ;;&
   *) ;;
 esac

@@ -37,14 +37,19 @@ mod tests {
     #[test]
     fn a_busy_thread_counts_its_own_cpu_and_the_process_counts_all() {
         let (t0, p0) = (thread_cpu_s(), process_cpu_s());
+        // Spin until this thread's own clock shows 50 ms (not 50 ms of wall time: on a
+        // loaded machine the thread gets only part of each core, and the count must not
+        // depend on that); the wall-clock cap only stops a clock that never advances.
         let mut x = 0u64;
         let start = std::time::Instant::now();
-        while start.elapsed().as_millis() < 50 {
-            x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+        while thread_cpu_s() - t0 < 0.05 && start.elapsed().as_secs() < 30 {
+            for _ in 0..10_000 {
+                x = x.wrapping_mul(6364136223846793005).wrapping_add(1);
+            }
         }
         std::hint::black_box(x);
         let (t, p) = (thread_cpu_s() - t0, process_cpu_s() - p0);
-        assert!(t > 0.03 && t < 1.0, "{t}");
+        assert!((0.05..1.0).contains(&t), "thread CPU {t} s after spinning for 50 ms of it");
         assert!(p >= t * 0.99, "{p} < {t}");
         // Sleeping costs no CPU.
         let t1 = thread_cpu_s();
