@@ -7,19 +7,21 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     // Like other Unix tools, end quietly when stdout's reader goes away
-    // (`trgail ... | head`): Rust ignores SIGPIPE, which turns a closed pipe
-    // into a panic in `println!`.
-    // SAFETY: restoring a signal's default disposition at the very start of
-    // main, before any thread exists, has no memory-safety preconditions.
-    unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
-    }
+    // (`trgail ... | head`, `--help | less`): Rust ignores SIGPIPE, which turns
+    // a closed pipe into a panic in `println!`.
+    set_sigpipe(libc::SIG_DFL);
     // Small MLPs: candle's thread pool costs more than it gives (STACK.md).
     // Set before any candle call; a user's RAYON_NUM_THREADS wins.
     if std::env::var_os("RAYON_NUM_THREADS").is_none() {
         std::env::set_var("RAYON_NUM_THREADS", "1");
     }
     let cli = cli::Cli::parse();
+    if cli.command.uses_network() {
+        // A role's sockets: a peer gone mid-write (a router at shutdown, a TLS link
+        // torn down) is an EPIPE for the transport to handle, not a reason to die
+        // (CI saw the secure compose router killed by SIGPIPE, exit 141).
+        set_sigpipe(libc::SIG_IGN);
+    }
     init_tracing(cli.verbose);
     match commands::run(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
@@ -28,6 +30,16 @@ fn main() -> ExitCode {
             eprintln!("error: {err:#}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// Sets SIGPIPE's disposition. Called only from `main` before any thread exists.
+fn set_sigpipe(disposition: libc::sighandler_t) {
+    // SAFETY: changing a signal's disposition to SIG_DFL or SIG_IGN, from the
+    // main thread before any other thread exists, has no memory-safety
+    // preconditions.
+    unsafe {
+        libc::signal(libc::SIGPIPE, disposition);
     }
 }
 

@@ -1,5 +1,5 @@
-//! End-to-end tests of the `trgail` binary: env info, env rollout, bench env,
-//! and every bad input giving one clear line and a non-zero exit.
+//! End-to-end tests of the `trgail` binary: env info, env rollout, bench env, SIGPIPE
+//! handling, and every bad input giving one clear line and a non-zero exit.
 
 mod common;
 
@@ -199,4 +199,50 @@ fn help_defaults_are_what_a_run_uses() {
     assert!(checked >= 30 + 10, "only {checked} defaults found");
     assert!(help_defaults("train").iter().any(|(k, v)| k == "disc.publish_every" && v == "2"));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// SIGPIPE's disposition in a running process, from /proc: whether it is ignored.
+fn sigpipe_ignored(pid: u32) -> Option<bool> {
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+    let mask = status.lines().find_map(|l| l.strip_prefix("SigIgn:"))?;
+    let mask = u64::from_str_radix(mask.trim(), 16).ok()?;
+    Some(mask & (1 << (libc::SIGPIPE - 1)) != 0)
+}
+
+/// A role holding sockets keeps SIGPIPE ignored, so a peer closing mid-write is an EPIPE the
+/// transport handles, not death (CI once saw the secure compose router killed, exit 141); a
+/// printing command whose reader goes away ends quietly by SIGPIPE instead of panicking.
+#[test]
+fn sigpipe_is_ignored_by_network_roles_and_ends_printing_commands_quietly() {
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::{Command, Stdio};
+    let port = trgail::transport::free_port().unwrap();
+    let mut router = Command::new(env!("CARGO_BIN_EXE_trgail"))
+        .args(["router", "--listen", &format!("tcp/127.0.0.1:{port}"), "--run", "sigpipe"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // The child starts with SIGPIPE at its default (std resets it on spawn); main ignores it.
+    let pid = router.id();
+    let ignored = std::time::Instant::now();
+    while sigpipe_ignored(pid) != Some(true) && ignored.elapsed() < std::time::Duration::from_secs(20) {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let seen = sigpipe_ignored(pid);
+    let _ = router.kill();
+    let _ = router.wait();
+    assert_eq!(seen, Some(true), "the router does not ignore SIGPIPE");
+
+    let mut info = Command::new(env!("CARGO_BIN_EXE_trgail"))
+        .args(["env", "info", "--task", "thrower", "--json"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(info.stdout.take());
+    let out = info.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "env info on a closed pipe: {err}");
+    assert_eq!(out.status.signal(), Some(libc::SIGPIPE), "{:?}: {err}", out.status);
 }

@@ -76,6 +76,36 @@ pub enum Command {
     Experiment(ExperimentCommand),
 }
 
+impl Command {
+    /// Whether the command holds network sockets (zenoh sessions, a router): for those a
+    /// peer that closes its end makes a write fail with `EPIPE`, which must stay an error
+    /// the transport handles, never a `SIGPIPE` that kills the process (`main` keeps
+    /// SIGPIPE ignored for them and restores its default only for the offline commands,
+    /// whose job is printing to stdout, e.g. `trgail log info ... | head`).
+    pub fn uses_network(&self) -> bool {
+        match self {
+            Command::Train(_)
+            | Command::Learner(_)
+            | Command::Actor(_)
+            | Command::Discriminator(_)
+            | Command::ExpertStream(_)
+            | Command::Router(_)
+            | Command::Record(_)
+            | Command::Replay(_)
+            | Command::Experiment(_)
+            | Command::Bench(BenchCommand::Train(_)) => true,
+            Command::Eval(_)
+            | Command::Certs(_)
+            | Command::Expert(_)
+            | Command::Env(_)
+            | Command::Rescore(_)
+            | Command::Export(_)
+            | Command::Log(_)
+            | Command::Bench(BenchCommand::Env(_) | BenchCommand::Record(_)) => false,
+        }
+    }
+}
+
 /// `trgail record`
 #[derive(Debug, Args)]
 pub struct RecordArgs {
