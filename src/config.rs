@@ -152,6 +152,11 @@ pub struct TrainConfig {
     pub demo_set: DemoSet,
     /// Demonstration trajectories used (the first K of the file).
     pub trajectories: usize,
+    /// Fraction (0..=1) of the actors' episodes that start from a demonstration's start
+    /// draw (Pusher's object, Striker's and Thrower's goal position) instead of a fresh
+    /// random one, so D cannot tell agent from expert by the start alone (algorithms with
+    /// demonstrations; evaluation always uses random starts). 0 = off.
+    pub demo_starts: f64,
     /// Env steps to consume in total.
     pub steps: u64,
     /// Actor processes (threads, in the embedded run).
@@ -196,6 +201,7 @@ impl Default for TrainConfig {
             demos: None,
             demo_set: DemoSet::Sampled,
             trajectories: 1,
+            demo_starts: 0.0,
             steps: 1_000_000,
             actors: 2,
             envs_per_actor: 8,
@@ -285,6 +291,12 @@ impl TrainConfig {
         }
         if self.algo.uses_demos() && self.trajectories == 0 {
             anyhow::bail!("trajectories must be at least 1 for {}", self.algo);
+        }
+        if !(0.0..=1.0).contains(&self.demo_starts) {
+            anyhow::bail!("demo_starts must be a fraction in 0..=1, got {}", self.demo_starts);
+        }
+        if self.demo_starts > 0.0 && !self.algo.uses_demos() {
+            anyhow::bail!("demo_starts needs demonstrations: {} uses none (set it to 0)", self.algo);
         }
         self.imitation.validate()?;
         self.disc.validate()?;

@@ -137,6 +137,8 @@ fn train_config_file_reruns_and_bad_configs_are_refused() {
     let bad_task = temp_file("badtask.toml", "task = \"walker\"\n");
     assert_clean_error(&["train", "--config", &bad_task, "--no-progress"], "unknown task");
     assert_clean_error(&["train", "--steps", "0", "--no-progress"], "steps");
+    assert_clean_error(&["train", "--demo-starts", "1.5", "--no-progress"], "demo_starts must be a fraction in 0..=1, got 1.5");
+    assert_clean_error(&["train", "--algo", "ppo", "--demo-starts", "0.5", "--no-progress"], "demo_starts needs demonstrations: ppo uses none");
 }
 
 /// Every `[config KEY; default: VALUE]` in a role's `--help`.

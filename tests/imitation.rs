@@ -138,3 +138,35 @@ fn bad_demonstrations_are_refused_with_clear_errors() {
     assert!(!out.status.success() && err.contains("version"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
 }
+
+/// `demo_starts = 1`: every actor episode of a recorded Thrower GAIL run starts with its goal
+/// where one of the demonstrations had it (the goal box stays put unless the ball knocks it).
+#[test]
+fn demo_starts_put_the_actors_goals_where_the_demonstrations_had_them() {
+    use trgail::record::LogReader;
+    use trgail_proto::{decode, RolloutFragment};
+    let dir = temp_dir("demo-starts");
+    let mut cfg = trgail_config(4096, 2);
+    cfg.task = "thrower".into();
+    cfg.algo = Algo::Gail;
+    cfg.demo_starts = 1.0;
+    cfg.record = true;
+    cfg.eval_episodes = 2;
+    let ctx = trgail::run::RunContext::new(cfg.clone(), &dir, trgail::run::Timeouts::embedded()).unwrap();
+    let goals: Vec<[f32; 2]> = ctx.demos().unwrap().iter().map(|d| [d.obs[20], d.obs[21]]).collect();
+    assert_eq!(goals.len(), 2);
+    let pool = ctx.start_pool().unwrap().expect("a start pool");
+    assert_eq!(pool.draws().len(), 2);
+    embedded(&cfg, &dir, None).unwrap();
+    let (msgs, _) = LogReader::open(&dir.join("log.mcap")).unwrap().read_all();
+    let (mut rows, mut at_demo_goal) = (0usize, 0usize);
+    for m in msgs.iter().filter(|m| m.topic.contains("/rollout/")) {
+        let f: RolloutFragment = decode(&m.data).unwrap();
+        for o in f.obs.chunks_exact(23) {
+            rows += 1;
+            at_demo_goal += goals.iter().any(|g| (g[0] - o[20]).abs() < 1e-4 && (g[1] - o[21]).abs() < 1e-4) as usize;
+        }
+    }
+    assert!(rows >= 4096, "{rows} rows");
+    assert!(at_demo_goal as f64 >= 0.9 * rows as f64, "{at_demo_goal} of {rows} rows have a demonstration's goal");
+}

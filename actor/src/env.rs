@@ -2,7 +2,7 @@
 
 use crate::mujoco::Data;
 use crate::tasks::reward::{self, StrikerMemory, ThrowerMemory};
-use crate::tasks::{Task, TaskModel, ACT_DIM, EPISODE_STEPS, FRAME_SKIP, OBS_DIM};
+use crate::tasks::{StartPool, Task, TaskModel, ACT_DIM, EPISODE_STEPS, FRAME_SKIP, OBS_DIM};
 use crate::EnvError;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -55,6 +55,7 @@ pub struct ArmEnv {
     t: u32,
     memory: Memory,
     warnings: u32,
+    starts: Option<Arc<StartPool>>,
 }
 
 impl ArmEnv {
@@ -68,7 +69,14 @@ impl ArmEnv {
             t: 0,
             memory: Memory::None,
             warnings: 0,
+            starts: None,
         })
+    }
+
+    /// Starts a fraction of the coming episodes from `pool`'s draws (see [`StartPool`]);
+    /// `None`: every episode from the task's own random start (the default).
+    pub fn set_starts(&mut self, pool: Option<Arc<StartPool>>) {
+        self.starts = pool;
     }
 
     /// The bound task model.
@@ -81,10 +89,11 @@ impl ArmEnv {
         self.t
     }
 
-    /// Starts a new episode from a random start state; writes the first observation.
-    /// obs: [23] f32.
+    /// Starts a new episode from a random start state (or a start pool's draw); writes the
+    /// first observation. obs: [23] f32.
     pub fn reset(&mut self, obs: &mut [f32]) -> Result<(), EnvError> {
-        crate::tasks::randomize_start(&self.tm, &mut self.data, &mut self.rng)?;
+        let drawn = self.starts.as_ref().and_then(|p| p.pick(&mut self.rng));
+        crate::tasks::randomize_start(&self.tm, &mut self.data, &mut self.rng, drawn)?;
         self.t = 0;
         self.warnings = 0;
         self.memory = match self.tm.task {

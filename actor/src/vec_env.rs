@@ -13,7 +13,7 @@
 
 use crate::env::ArmEnv;
 use crate::mailbox::Mailbox;
-use crate::tasks::{TaskModel, ACT_DIM, OBS_DIM};
+use crate::tasks::{StartPool, TaskModel, ACT_DIM, OBS_DIM};
 use crate::EnvError;
 use std::sync::Arc;
 use std::thread::JoinHandle;
@@ -182,6 +182,18 @@ impl VecEnv {
     /// `n_envs` environments of `tm` on `n_threads` threads (the caller's
     /// thread included), env `i` seeded with [`env_seed`]`(seed, i)`.
     pub fn new(tm: Arc<TaskModel>, n_envs: usize, n_threads: usize, seed: u64) -> Result<VecEnv, EnvError> {
+        VecEnv::with_starts(tm, n_envs, n_threads, seed, None)
+    }
+
+    /// [`VecEnv::new`], with every environment starting a fraction of its episodes from
+    /// `starts` ([`ArmEnv::set_starts`]).
+    pub fn with_starts(
+        tm: Arc<TaskModel>,
+        n_envs: usize,
+        n_threads: usize,
+        seed: u64,
+        starts: Option<Arc<StartPool>>,
+    ) -> Result<VecEnv, EnvError> {
         if n_envs == 0 || n_envs > 65_536 {
             return Err(EnvError::BadConfig(format!("env count must be 1..=65536, got {n_envs}")));
         }
@@ -193,8 +205,12 @@ impl VecEnv {
         for c in 0..k {
             let (first, end) = (c * n_envs / k, (c + 1) * n_envs / k);
             let envs = (first..end)
-                .map(|i| ArmEnv::new(tm.clone(), env_seed(seed, i)))
-                .collect::<Result<Vec<_>, _>>()?;
+                .map(|i| {
+                    let mut env = ArmEnv::new(tm.clone(), env_seed(seed, i))?;
+                    env.set_starts(starts.clone());
+                    Ok(env)
+                })
+                .collect::<Result<Vec<_>, EnvError>>()?;
             let m = envs.len();
             chunks.push(Box::new(Chunk {
                 first,

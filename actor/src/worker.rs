@@ -5,7 +5,7 @@
 //! and a rollout *sink* (Acme's seams), so it is testable alone and the
 //! transport is replaceable.
 
-use crate::tasks::{ACT_DIM, OBS_DIM};
+use crate::tasks::{StartPool, ACT_DIM, OBS_DIM};
 use crate::{EnvError, TaskModel, VecEnv};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -61,6 +61,9 @@ pub struct WorkerConfig {
     /// another, so lost messages cannot stall the run. `None`: wait forever (an in-process
     /// run, where nothing is lost and synchronous runs stay reproducible).
     pub credit_timeout: Option<Duration>,
+    /// Start a fraction of the episodes from demonstrations' start draws (`None`: the
+    /// task's own random starts only).
+    pub starts: Option<Arc<StartPool>>,
 }
 
 /// The credit rule of [`WorkerConfig::backpressure`].
@@ -136,7 +139,7 @@ impl RolloutWorker {
         if cfg.fragment_steps == 0 {
             return Err(EnvError::BadConfig("fragment steps must be at least 1".into()).into());
         }
-        let mut venv = VecEnv::new(tm, cfg.n_envs, cfg.threads, cfg.seed)?;
+        let mut venv = VecEnv::with_starts(tm, cfg.n_envs, cfg.threads, cfg.seed, cfg.starts.clone())?;
         let obs = venv.reset()?.to_vec();
         Ok(RolloutWorker {
             rng: ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x5EED_AC70),
@@ -373,6 +376,7 @@ mod tests {
             backpressure,
             max_fragments: Some(max),
             credit_timeout: None,
+            starts: None,
         };
         RolloutWorker::new(tm, cfg).unwrap()
     }

@@ -177,3 +177,40 @@ fn thrower_ball_settles_into_basket() {
     assert!(max_speed_late < 0.5, "{max_speed_late}");
     assert!(!env.task_achieved());
 }
+
+/// A start pool puts every task's randomized body (Pusher's object, the others' goal) where a
+/// demonstration's first observation had it, with the rest of the state as a fresh reset;
+/// without a pool the same seed gives the same random starts as before.
+#[test]
+fn demo_starts_reproduce_the_demonstrations_start_draws() {
+    use std::sync::Arc;
+    use trgail_actor::tasks::StartPool;
+    for task in Task::ALL {
+        let demos: Vec<[f32; OBS_DIM]> = (0..3).map(|s| env(task, 100 + s).1).collect();
+        let pool = StartPool::from_first_observations(task, demos.iter().map(|o| o.as_slice()), 1.0).unwrap();
+        let (mut e, plain) = env(task, 7);
+        let mut replay = ArmEnv::new(e.task_model().clone(), 7).unwrap();
+        let mut obs = [0.0f32; OBS_DIM];
+        replay.reset(&mut obs).unwrap();
+        assert_eq!(obs, plain, "{task}: a start pool changed nothing yet");
+        replay.set_starts(Some(Arc::new(pool.clone())));
+        let mut seen = std::collections::HashSet::new();
+        for _ in 0..30 {
+            replay.reset(&mut obs).unwrap();
+            let xy = task.start_xy(&obs);
+            let i = demos.iter().position(|d| {
+                let want = task.start_xy(d);
+                (want[0] - xy[0]).abs() < 1e-6 && (want[1] - xy[1]).abs() < 1e-6
+            });
+            let i = i.unwrap_or_else(|| panic!("{task}: start {xy:?} is none of the demos'"));
+            // The fixed parts of the start (goal or object, arm pose) are the demo's too.
+            for k in (0..7).chain(14..OBS_DIM) {
+                assert!((obs[k] - demos[i][k]).abs() < 1e-5, "{task}: obs[{k}] {} vs {}", obs[k], demos[i][k]);
+            }
+            seen.insert(i);
+        }
+        assert_eq!(seen.len(), 3, "{task}: the pool's draws are all used");
+        e.reset(&mut obs).unwrap();
+        assert!(demos.iter().all(|d| task.start_xy(d) != task.start_xy(&obs)), "{task}: the poolless env kept random starts");
+    }
+}

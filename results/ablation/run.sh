@@ -35,6 +35,8 @@ variants=(
   "mean-gp10-ent|--demo-set mean --grad-penalty 10 --disc-entropy 0.001"
   "sampled-gp1-ent|--demo-set sampled --grad-penalty 1 --disc-entropy 0.001"
   "sampled-gp0-ent|--demo-set sampled --grad-penalty 0 --disc-entropy 0.001"
+  "demo-starts-100|--demo-starts 1"
+  "demo-starts-50|--demo-starts 0.5"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"

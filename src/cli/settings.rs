@@ -122,6 +122,8 @@ pub struct DemoArgs {
     pub demo_set: Option<DemoSet>,
     #[arg(long, value_name = "K", help = h("Use the first K demonstration trajectories.", "trajectories"))]
     pub trajectories: Option<usize>,
+    #[arg(long, value_name = "FRACTION", help = h("Fraction of the actors' episodes started from a demonstration's start draw (object or goal position) instead of a random one, so D cannot tell agent from expert by the start alone; evaluation keeps random starts.", "demo_starts"))]
+    pub demo_starts: Option<f64>,
 }
 
 impl DemoArgs {
@@ -132,6 +134,7 @@ impl DemoArgs {
         }
         set(&mut c.demo_set, &self.demo_set);
         set(&mut c.trajectories, &self.trajectories);
+        set(&mut c.demo_starts, &self.demo_starts);
     }
 }
 

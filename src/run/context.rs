@@ -6,7 +6,9 @@ use crate::config::TrainConfig;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Duration;
+use trgail_actor::tasks::StartPool;
 use trgail_actor::TaskModel;
+use trgail_proto::ExpertBatch;
 
 /// When a role gives up on its peers.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -77,5 +79,23 @@ impl RunContext {
             anyhow::bail!("the {} model was given for a {} run", tm.task, cfg.task);
         }
         Ok(RunContext { cfg, tm, run_dir: run_dir.to_path_buf(), timeouts })
+    }
+
+    /// The run's demonstrations: the first `trajectories` of its `demos` file or of the
+    /// shipped set, refused when of another task or too few.
+    pub fn demos(&self) -> anyhow::Result<Vec<ExpertBatch>> {
+        crate::demos::load(self.cfg.demos.as_deref(), self.cfg.demo_set, self.tm.task, self.cfg.trajectories)
+    }
+
+    /// The actors' start pool: with `demo_starts` > 0 (and demonstrations), that fraction
+    /// of every actor's episodes starts from one of the demonstrations' start draws.
+    pub fn start_pool(&self) -> anyhow::Result<Option<Arc<StartPool>>> {
+        if self.cfg.demo_starts == 0.0 || !self.cfg.algo.uses_demos() {
+            return Ok(None);
+        }
+        let demos = self.demos()?;
+        let firsts = demos.iter().map(|b| &b.obs[..b.obs.len().min(b.obs_dim as usize)]);
+        let pool = StartPool::from_first_observations(self.tm.task, firsts, self.cfg.demo_starts)?;
+        Ok(Some(Arc::new(pool)))
     }
 }

@@ -28,8 +28,8 @@ impl ExpertStream {
     /// or the shipped ones), refusing a file of another task or protocol version, and
     /// publishes them.
     pub fn start(ctx: &RunContext, zenoh: &ZenohArgs) -> anyhow::Result<ExpertStream> {
-        let (cfg, task) = (&ctx.cfg, ctx.tm.task);
-        let batches = crate::demos::load(cfg.demos.as_deref(), cfg.demo_set, task, cfg.trajectories)?;
+        let task = ctx.tm.task;
+        let batches = ctx.demos()?;
         let bus = Arc::new(Bus::open(zenoh, "expert-stream")?);
         let server = ExpertServer::start(&bus, &batches)?;
         let steps: u32 = batches.iter().map(|b| b.steps).sum();

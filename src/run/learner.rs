@@ -24,11 +24,12 @@ const BC_ROUNDS: usize = 10;
 
 /// Behaviour cloning for bc, bc+ppo and trgail+bc: the demonstrations flattened, the actions clipped to
 /// the task's control range (what the environment applies).
-fn bc_plan(cfg: &TrainConfig, tm: &TaskModel) -> anyhow::Result<Option<BcPlan>> {
+fn bc_plan(ctx: &RunContext) -> anyhow::Result<Option<BcPlan>> {
+    let (cfg, tm) = (&ctx.cfg, &ctx.tm);
     if !cfg.algo.uses_bc() {
         return Ok(None);
     }
-    let batches = crate::demos::load(cfg.demos.as_deref(), cfg.demo_set, tm.task, cfg.trajectories)?;
+    let batches = ctx.demos()?;
     let (mut obs, mut act) = (Vec::new(), Vec::new());
     for b in &batches {
         obs.extend_from_slice(&b.obs);
@@ -138,7 +139,7 @@ impl LearnerRole {
                 max_policy_lag: cfg.max_policy_lag,
                 reward: cfg.reward_config(),
                 // A resumed checkpoint already holds the behaviour-cloned policy.
-                bc: if resume.is_some() { None } else { bc_plan(cfg, &tm)? },
+                bc: if resume.is_some() { None } else { bc_plan(ctx)? },
                 disc_wait: idle_timeout,
                 checkpoint_every: cfg.checkpoint_every,
                 checkpoint_dir: Some(run_dir.join("checkpoints")),

@@ -5,10 +5,12 @@
 
 mod task_model;
 mod reset;
+mod starts;
 pub mod reward;
 
 pub use task_model::{GoalPlacement, TaskModel};
 pub use reset::randomize as randomize_start;
+pub use starts::StartPool;
 
 use crate::EnvError;
 use std::fmt;

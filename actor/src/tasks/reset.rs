@@ -10,32 +10,40 @@ pub const STRIKER_BALL_XY: [f64; 2] = [0.5, -0.175];
 /// Goal heights: Pusher/Striker disc body, Thrower box body.
 const STRIKER_GOAL_Z: f64 = -0.323;
 
-/// Resets `data` to a random start state of `tm.task` and runs `mj_forward`.
-pub fn randomize(tm: &TaskModel, data: &mut Data, rng: &mut impl Rng) -> Result<(), EnvError> {
+/// Resets `data` to a random start state of `tm.task` and runs `mj_forward`. With `drawn`,
+/// the task's randomized body (see [`Task::start_xy`]) goes to that world xy instead of a
+/// fresh draw; the arm's velocity noise is drawn either way.
+pub fn randomize(tm: &TaskModel, data: &mut Data, rng: &mut impl Rng, drawn: Option<[f64; 2]>) -> Result<(), EnvError> {
     data.reset()?;
     for &q in &tm.arm_qpos {
         data.qpos_mut()[q] = 0.0;
     }
     match tm.task {
         Task::Pusher => {
-            let (ux, uy) = loop {
-                let uy: f64 = rng.random_range(-0.3..0.0);
-                let ux: f64 = rng.random_range(-0.2..0.2);
-                if (ux * ux + uy * uy).sqrt() > 0.17 {
-                    break (ux, uy);
-                }
+            let (ux, uy) = match (drawn, tm.object_base) {
+                (Some(xy), Some(base)) => (xy[0] - base[0], xy[1] - base[1]),
+                _ => loop {
+                    let uy: f64 = rng.random_range(-0.3..0.0);
+                    let ux: f64 = rng.random_range(-0.2..0.2);
+                    if (ux * ux + uy * uy).sqrt() > 0.17 {
+                        break (ux, uy);
+                    }
+                },
             };
             set_object_slides(tm, data, ux, uy);
             // The goal stays at its slides' zero (model default after reset).
         }
         Task::Striker => {
             set_object_slides(tm, data, STRIKER_BALL_XY[0], STRIKER_BALL_XY[1]);
-            let (gx, gy) = loop {
-                let gx: f64 = rng.random_range(0.15..0.7);
-                let gy: f64 = rng.random_range(0.1..1.0);
-                if (gx - STRIKER_BALL_XY[0]).hypot(gy - STRIKER_BALL_XY[1]) > 0.17 {
-                    break (gx, gy);
-                }
+            let (gx, gy) = match drawn {
+                Some(xy) => (xy[0], xy[1]),
+                None => loop {
+                    let gx: f64 = rng.random_range(0.15..0.7);
+                    let gy: f64 = rng.random_range(0.1..1.0);
+                    if (gx - STRIKER_BALL_XY[0]).hypot(gy - STRIKER_BALL_XY[1]) > 0.17 {
+                        break (gx, gy);
+                    }
+                },
             };
             // Yaw that turns the goal's local +y (the fence) along ball -> goal,
             // so the fence stands behind the goal and its opening faces the ball.
@@ -43,9 +51,11 @@ pub fn randomize(tm: &TaskModel, data: &mut Data, rng: &mut impl Rng) -> Result<
             place_goal(tm, data, [gx, gy, STRIKER_GOAL_Z], yaw);
         }
         Task::Thrower => {
-            let a: f64 = rng.random_range(-0.3..0.3);
-            let b: f64 = rng.random_range(-0.3..0.3);
-            if let GoalPlacement::Slides { x, y, .. } = tm.goal_placement {
+            if let GoalPlacement::Slides { x, y, base } = tm.goal_placement {
+                let (a, b) = match drawn {
+                    Some(xy) => (xy[1] - base[1], xy[0] - base[0]),
+                    None => (rng.random_range(-0.3..0.3), rng.random_range(-0.3..0.3)),
+                };
                 data.qpos_mut()[y] = a;
                 data.qpos_mut()[x] = b;
             }

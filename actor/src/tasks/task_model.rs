@@ -61,6 +61,8 @@ pub struct TaskModel {
     pub goal: usize,
     /// qpos indices of `obj_slidex`, `obj_slidey` (Pusher, Striker).
     pub object_slides: Option<[usize; 2]>,
+    /// World xy of the object body with its slides at 0 (Pusher, Striker).
+    pub object_base: Option<[f64; 2]>,
     /// How the goal is placed.
     pub goal_placement: GoalPlacement,
     /// Geom ids of the Thrower ball and box floor plate, when the model names them.
@@ -116,6 +118,7 @@ impl TaskModel {
             }
         };
         let goal_placement = b.goal_placement(goal)?;
+        let object_base = object_slides.map(|slides| b.body_xy_at_zero(object, &slides)).transpose()?;
         if task != Task::Striker && !matches!(goal_placement, GoalPlacement::Slides { .. }) {
             return Err(b.bad("the goal needs slide joints goal_slidex and goal_slidey".into()));
         }
@@ -138,6 +141,7 @@ impl TaskModel {
             object,
             goal,
             object_slides,
+            object_base,
             goal_placement,
             ball_floor_geoms,
         })
@@ -202,16 +206,23 @@ impl Binder<'_> {
                     .into(),
             ));
         };
-        // World xy of the goal with its slides at zero: one kinematics pass at qpos0.
-        let mut data = Data::new(m.clone())?;
-        data.qpos_mut()[m.jnt_qposadr(jx)] = 0.0;
-        data.qpos_mut()[m.jnt_qposadr(jy)] = 0.0;
-        data.kinematics()?;
-        let p = data.xpos(goal);
+        let slides = [m.jnt_qposadr(jx), m.jnt_qposadr(jy)];
         Ok(GoalPlacement::Slides {
-            x: m.jnt_qposadr(jx),
-            y: m.jnt_qposadr(jy),
-            base: [p[0], p[1]],
+            x: slides[0],
+            y: slides[1],
+            base: self.body_xy_at_zero(goal, &slides)?,
         })
+    }
+
+    /// World xy of `body` with the slide joints at qpos indices `slides` at zero: one
+    /// kinematics pass at qpos0.
+    fn body_xy_at_zero(&self, body: usize, slides: &[usize; 2]) -> Result<[f64; 2], EnvError> {
+        let mut data = Data::new(self.model.clone())?;
+        for &q in slides {
+            data.qpos_mut()[q] = 0.0;
+        }
+        data.kinematics()?;
+        let p = data.xpos(body);
+        Ok([p[0], p[1]])
     }
 }
