@@ -87,11 +87,6 @@ impl StartPool {
         &self.xy
     }
 
-    /// The fraction of episodes that start from the pool.
-    pub fn fraction(&self) -> f64 {
-        self.fraction
-    }
-
     /// For one reset: one of the pool's draws, uniformly, with probability `fraction`;
     /// `None` for a fresh random start.
     pub fn pick(&self, rng: &mut impl Rng) -> Option<[f64; 2]> {
