@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what trgail needs on Debian 12 (idempotent; skips what is present).
-#   bash deploy/setup.sh        build/run dependencies: a C compiler, libmujoco-dev 2.2.2
+#   bash deploy/setup.sh        build/run dependencies: a C compiler, libmujoco-dev 2.2.2,
+#                               libzstd-dev and pkg-config
 #   bash deploy/setup.sh test   the same, plus Gymnasium's pusher.xml (from the gymnasium
 #                               wheel on PyPI) for the model-compatibility test, iproute2 and
 #                               debootstrap for the multi-host and compose tests (those also
@@ -14,6 +15,9 @@ as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
 missing=()
 [ -f /usr/include/mujoco/mujoco.h ] || missing+=(libmujoco-dev)
 command -v cc >/dev/null 2>&1 || missing+=(build-essential)
+# The MCAP log's zstd, linked statically from Debian's library (found by pkg-config).
+command -v pkg-config >/dev/null 2>&1 || missing+=(pkg-config)
+[ -f /usr/include/zstd.h ] || missing+=(libzstd-dev)
 if [ "$mode" = test ] && ! command -v ip >/dev/null 2>&1; then
   missing+=(iproute2)  # network namespaces for the multi-host test
 fi

@@ -1,4 +1,5 @@
-//! The discriminator stays calibrated, and GAIL learns from it (issue 12's learning check).
+//! The discriminator stays calibrated, and GAIL learns from it (issue 12's learning check;
+//! `tests/trgail_vs_ppo.rs` holds the same floor on D in its TRGAIL runs on Striker).
 //!
 //! With the old defaults (no gradient penalty, no entropy bonus) D won outright on Thrower:
 //! mean D on the agent's fresh data fell from 0.55 to 0.07 by 400k env steps and to ~0.03
@@ -8,32 +9,15 @@
 //! outcome does not depend on the machine's speed) but not bit-for-bit repeatable (actors,
 //! learner and discriminator run asynchronously), so the bounds leave room for the spread
 //! measured here:
-//! - Thrower GAIL, 15 trajectories, 500k steps: mean `d_mean` over the last 40 % of the run
-//!   0.46–0.49 with the defaults (2 seeds), 0.03–0.05 with the old ones; floor 0.2.
+//! - Thrower GAIL, 15 trajectories, 500k steps (this file's second test until 2026-12-20, now
+//!   covered by `trgail_vs_ppo`'s Striker runs): mean `d_mean` over the last 40 % of the run
+//!   0.46–0.49 with the defaults (2 seeds), 0.03–0.05 with the old ones.
 //! - Pusher GAIL, 5 trajectories, 800k steps: best policy 63.5 (seed 0), `d_mean` 0.48 over
 //!   the second half; bar 30 and floor 0.3 (the old defaults: 54.4 with `d_mean` 0.24).
 
 mod common;
 
 use trgail::config::{Algo, TrainConfig};
-
-/// Mean of metrics.csv column `name` over the rows at or after `from` (0..1) of the run.
-fn late_mean(csv: &str, name: &str, from: f64) -> f64 {
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |n: &str| header.iter().position(|h| *h == n).unwrap_or_else(|| panic!("no column {n}"));
-    let (steps, value) = (col("env_steps"), col(name));
-    let rows: Vec<(f64, f64)> = lines
-        .map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            (f[steps].parse().unwrap(), f[value].parse().unwrap_or(f64::NAN))
-        })
-        .collect();
-    let end = rows.last().map_or(0.0, |r| r.0);
-    let late: Vec<f64> = rows.iter().filter(|r| r.0 >= from * end && r.1.is_finite()).map(|r| r.1).collect();
-    assert!(!late.is_empty(), "no {name} values in the last {:.0} % of the run", 100.0 * (1.0 - from));
-    late.iter().sum::<f64>() / late.len() as f64
-}
 
 /// Trains GAIL on `task` with `trajectories` demonstrations for `steps`; returns the best
 /// policy's score and metrics.csv.
@@ -57,20 +41,9 @@ fn gail(task: &str, trajectories: usize, steps: u64) -> (f64, String) {
 }
 
 #[test]
-fn the_discriminator_does_not_saturate_on_thrower() {
-    let (_, csv) = gail("thrower", 15, 500_000);
-    let (d, d_expert, clipped) =
-        (late_mean(&csv, "d_mean", 0.6), late_mean(&csv, "d_expert", 0.6), late_mean(&csv, "psi_clip_frac", 0.6));
-    eprintln!("last 40 %: d_mean {d:.3}, d_expert {d_expert:.3}, at ψ clip {clipped:.4}");
-    assert!(d >= 0.2, "D saturated: mean D on agent data {d:.3} (floor 0.2)");
-    assert!(d_expert <= 0.9, "D saturated: mean D on expert rows {d_expert:.3}");
-    assert!(clipped < 0.01, "{clipped:.4} of the batch at ψ's clip");
-}
-
-#[test]
 fn gail_imitates_pusher_with_a_calibrated_discriminator() {
     let (score, csv) = gail("pusher", 5, 800_000);
-    let d = late_mean(&csv, "d_mean", 0.5);
+    let d = common::late_mean(&csv, "d_mean", 0.5);
     eprintln!("second half: d_mean {d:.3}");
     assert!(score >= 30.0, "GAIL did not imitate: best policy {score:.1} (bar 30)");
     assert!(d >= 0.3, "mean D on agent data {d:.3} (floor 0.3)");

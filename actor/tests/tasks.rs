@@ -178,6 +178,30 @@ fn thrower_ball_settles_into_basket() {
     assert!(!env.task_achieved());
 }
 
+/// The start pool's region check and the reset's draws agree: 300 fresh random starts of each
+/// task all pass it, and the models' bases are the ones TASKS.md §6 states.
+#[test]
+fn random_starts_lie_in_the_start_pools_region() {
+    use trgail_actor::tasks::StartPool;
+    let nominal = |task| match task {
+        Task::Pusher => [0.45, -0.05],
+        Task::Striker => [0.0, 0.0],
+        Task::Thrower => [0.575, 0.5],
+    };
+    for task in Task::ALL {
+        let (mut e, _) = env(task, 11);
+        let base = e.task_model().start_base();
+        assert!((base[0] - nominal(task)[0]).abs() < 1e-9 && (base[1] - nominal(task)[1]).abs() < 1e-9, "{task}: base {base:?}");
+        let mut obs = [0.0f32; OBS_DIM];
+        let starts: Vec<[f32; OBS_DIM]> = (0..300).map(|_| {
+            e.reset(&mut obs).unwrap();
+            obs
+        }).collect();
+        StartPool::from_first_observations(e.task_model(), starts.iter().map(|o| o.as_slice()), 1.0)
+            .unwrap_or_else(|err| panic!("{task}: {err}"));
+    }
+}
+
 /// A start pool puts every task's randomized body (Pusher's object, the others' goal) where a
 /// demonstration's first observation had it, with the rest of the state as a fresh reset;
 /// without a pool the same seed gives the same random starts as before.
@@ -187,8 +211,8 @@ fn demo_starts_reproduce_the_demonstrations_start_draws() {
     use trgail_actor::tasks::StartPool;
     for task in Task::ALL {
         let demos: Vec<[f32; OBS_DIM]> = (0..3).map(|s| env(task, 100 + s).1).collect();
-        let pool = StartPool::from_first_observations(task, demos.iter().map(|o| o.as_slice()), 1.0).unwrap();
         let (mut e, plain) = env(task, 7);
+        let pool = StartPool::from_first_observations(e.task_model(), demos.iter().map(|o| o.as_slice()), 1.0).unwrap();
         let mut replay = ArmEnv::new(e.task_model().clone(), 7).unwrap();
         let mut obs = [0.0f32; OBS_DIM];
         replay.reset(&mut obs).unwrap();

@@ -95,7 +95,7 @@ impl RunContext {
         }
         let demos = self.demos()?;
         let firsts = demos.iter().map(|b| &b.obs[..b.obs.len().min(b.obs_dim as usize)]);
-        let pool = StartPool::from_first_observations(self.tm.task, firsts, self.cfg.demo_starts)?;
+        let pool = StartPool::from_first_observations(&self.tm, firsts, self.cfg.demo_starts)?;
         Ok(Some(Arc::new(pool)))
     }
 }

@@ -74,3 +74,21 @@ pub fn embedded(
 pub fn placement(id: &str, index: usize) -> trgail::run::actor::ActorPlacement {
     trgail::run::actor::ActorPlacement { id: id.into(), index, backpressure: None, max_fragments: None }
 }
+
+/// Mean of metrics.csv text `csv`'s column `name` over the rows at or after `from` (0..1) of the run.
+pub fn late_mean(csv: &str, name: &str, from: f64) -> f64 {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap_or_else(|| panic!("no column {n}"));
+    let (steps, value) = (col("env_steps"), col(name));
+    let rows: Vec<(f64, f64)> = lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[steps].parse().unwrap(), f[value].parse().unwrap_or(f64::NAN))
+        })
+        .collect();
+    let end = rows.last().map_or(0.0, |r| r.0);
+    let late: Vec<f64> = rows.iter().filter(|r| r.0 >= from * end && r.1.is_finite()).map(|r| r.1).collect();
+    assert!(!late.is_empty(), "no {name} values in the last {:.0} % of the run", 100.0 * (1.0 - from));
+    late.iter().sum::<f64>() / late.len() as f64
+}

@@ -10,6 +10,23 @@ pub const STRIKER_BALL_XY: [f64; 2] = [0.5, -0.175];
 /// Goal heights: Pusher/Striker disc body, Thrower box body.
 const STRIKER_GOAL_Z: f64 = -0.323;
 
+/// Where each task draws its randomized body at reset (TASKS.md §6), as ([x lo, x hi],
+/// [y lo, y hi]) offsets from [`TaskModel::start_base`]: Pusher's object and Thrower's goal
+/// from their slides' zero, Striker's goal in world coordinates (base 0). Pusher's object
+/// and Striker's goal are redrawn until they are more than 0.17 from the goal / the ball.
+pub(super) fn draw_ranges(task: Task) -> ([f64; 2], [f64; 2]) {
+    match task {
+        Task::Pusher => ([-0.2, 0.2], [-0.3, 0.0]),
+        Task::Striker => ([0.15, 0.7], [0.1, 1.0]),
+        Task::Thrower => ([-0.3, 0.3], [-0.3, 0.3]),
+    }
+}
+
+/// A uniform draw from `r` ([lo, hi)).
+fn draw(rng: &mut impl Rng, r: [f64; 2]) -> f64 {
+    rng.random_range(r[0]..r[1])
+}
+
 /// Resets `data` to a random start state of `tm.task` and runs `mj_forward`. With `drawn`,
 /// the task's randomized body (see [`Task::start_xy`]) goes to that world xy instead of a
 /// fresh draw; the arm's velocity noise is drawn either way.
@@ -18,13 +35,14 @@ pub fn randomize(tm: &TaskModel, data: &mut Data, rng: &mut impl Rng, drawn: Opt
     for &q in &tm.arm_qpos {
         data.qpos_mut()[q] = 0.0;
     }
+    let (rx, ry) = draw_ranges(tm.task);
     match tm.task {
         Task::Pusher => {
             let (ux, uy) = match (drawn, tm.object_base) {
                 (Some(xy), Some(base)) => (xy[0] - base[0], xy[1] - base[1]),
                 _ => loop {
-                    let uy: f64 = rng.random_range(-0.3..0.0);
-                    let ux: f64 = rng.random_range(-0.2..0.2);
+                    let uy = draw(rng, ry);
+                    let ux = draw(rng, rx);
                     if (ux * ux + uy * uy).sqrt() > 0.17 {
                         break (ux, uy);
                     }
@@ -38,8 +56,8 @@ pub fn randomize(tm: &TaskModel, data: &mut Data, rng: &mut impl Rng, drawn: Opt
             let (gx, gy) = match drawn {
                 Some(xy) => (xy[0], xy[1]),
                 None => loop {
-                    let gx: f64 = rng.random_range(0.15..0.7);
-                    let gy: f64 = rng.random_range(0.1..1.0);
+                    let gx = draw(rng, rx);
+                    let gy = draw(rng, ry);
                     if (gx - STRIKER_BALL_XY[0]).hypot(gy - STRIKER_BALL_XY[1]) > 0.17 {
                         break (gx, gy);
                     }
@@ -54,7 +72,7 @@ pub fn randomize(tm: &TaskModel, data: &mut Data, rng: &mut impl Rng, drawn: Opt
             if let GoalPlacement::Slides { x, y, base } = tm.goal_placement {
                 let (a, b) = match drawn {
                     Some(xy) => (xy[1] - base[1], xy[0] - base[0]),
-                    None => (rng.random_range(-0.3..0.3), rng.random_range(-0.3..0.3)),
+                    None => (draw(rng, ry), draw(rng, rx)),
                 };
                 data.qpos_mut()[y] = a;
                 data.qpos_mut()[x] = b;

@@ -8,20 +8,18 @@
 //! episodes from those K draws, so the agent's and the expert's start distributions agree
 //! there; the rest keep the task's own random starts.
 
-use super::{Task, ACT_DIM};
+use super::{Task, TaskModel, ACT_DIM};
 use crate::EnvError;
 use rand::Rng;
 
-/// Where, in world xy, each task draws its randomized body at reset (TASKS.md §6), with a
+/// Where, in world xy, `task` draws its randomized body at reset: the reset's draw ranges
+/// ([`super::reset::draw_ranges`]) about `base` ([`super::TaskModel::start_base`]), with a
 /// millimetre of slack for float32 observations: ([x lo, x hi], [y lo, y hi]).
-fn region(task: Task) -> ([f64; 2], [f64; 2]) {
+fn region(task: Task, base: [f64; 2]) -> ([f64; 2], [f64; 2]) {
     const SLACK: f64 = 1e-3;
-    let (x, y) = match task {
-        Task::Pusher => ([0.25, 0.65], [-0.35, -0.05]),
-        Task::Striker => ([0.15, 0.7], [0.1, 1.0]),
-        Task::Thrower => ([0.275, 0.875], [0.2, 0.8]),
-    };
-    ([x[0] - SLACK, x[1] + SLACK], [y[0] - SLACK, y[1] + SLACK])
+    let (x, y) = super::reset::draw_ranges(task);
+    let widen = |r: [f64; 2], b: f64| [b + r[0] - SLACK, b + r[1] + SLACK];
+    (widen(x, base[0]), widen(y, base[1]))
 }
 
 impl Task {
@@ -46,19 +44,30 @@ pub struct StartPool {
 }
 
 impl StartPool {
-    /// A pool of `task`'s start draws read from the first observation of each demonstration
-    /// (`firsts`), used by `fraction` (0..=1) of the episodes. Refuses an empty set, a
-    /// non-finite or out-of-range fraction, and a draw outside the task's reset region
-    /// (demonstrations of another model or task).
+    /// A pool of `tm`'s task's start draws read from the first observation of each
+    /// demonstration (`firsts`), used by `fraction` (0..=1) of the episodes. Refuses an
+    /// empty set, a non-finite or out-of-range fraction, and a draw outside the task's reset
+    /// region (demonstrations of another model or task).
     pub fn from_first_observations<'a>(
+        tm: &TaskModel,
+        firsts: impl IntoIterator<Item = &'a [f32]>,
+        fraction: f64,
+    ) -> Result<StartPool, EnvError> {
+        StartPool::with_region(tm.task, tm.start_base(), firsts, fraction)
+    }
+
+    /// [`Self::from_first_observations`] with the task and its [`TaskModel::start_base`]
+    /// given directly.
+    fn with_region<'a>(
         task: Task,
+        base: [f64; 2],
         firsts: impl IntoIterator<Item = &'a [f32]>,
         fraction: f64,
     ) -> Result<StartPool, EnvError> {
         if !(0.0..=1.0).contains(&fraction) {
             return Err(EnvError::BadConfig(format!("demo_starts must be a fraction in 0..=1, got {fraction}")));
         }
-        let (rx, ry) = region(task);
+        let (rx, ry) = region(task, base);
         let mut xy = Vec::new();
         for (i, obs) in firsts.into_iter().enumerate() {
             if obs.len() < 2 * ACT_DIM + 9 {
@@ -103,6 +112,16 @@ mod tests {
     use super::*;
     use rand::SeedableRng;
 
+    /// The shipped models' [`TaskModel::start_base`] (checked against the real models in
+    /// `actor/tests/tasks.rs`).
+    fn base(task: Task) -> [f64; 2] {
+        match task {
+            Task::Pusher => [0.45, -0.05],
+            Task::Striker => [0.0, 0.0],
+            Task::Thrower => [0.575, 0.5],
+        }
+    }
+
     fn obs_with(task: Task, xy: [f32; 2]) -> Vec<f32> {
         let mut o = vec![0.0f32; 23];
         let at = if task == Task::Pusher { 17 } else { 20 };
@@ -114,7 +133,7 @@ mod tests {
     #[test]
     fn pool_picks_its_draws_at_its_fraction() {
         let obs = [obs_with(Task::Thrower, [0.3, 0.25]), obs_with(Task::Thrower, [0.8, 0.7])];
-        let pool = StartPool::from_first_observations(Task::Thrower, obs.iter().map(|o| o.as_slice()), 0.25).unwrap();
+        let pool = StartPool::with_region(Task::Thrower, base(Task::Thrower), obs.iter().map(|o| o.as_slice()), 0.25).unwrap();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         let picks: Vec<_> = (0..4000).map(|_| pool.pick(&mut rng)).collect();
         let used = picks.iter().flatten().count() as f64 / 4000.0;
@@ -129,7 +148,7 @@ mod tests {
     fn bad_pools_are_refused_with_the_reason() {
         let ok = obs_with(Task::Striker, [0.4, 0.5]);
         let err = |fraction: f64, obs: &[Vec<f32>]| {
-            StartPool::from_first_observations(Task::Striker, obs.iter().map(|o| o.as_slice()), fraction)
+            StartPool::with_region(Task::Striker, base(Task::Striker), obs.iter().map(|o| o.as_slice()), fraction)
                 .unwrap_err()
                 .to_string()
         };

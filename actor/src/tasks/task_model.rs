@@ -70,6 +70,19 @@ pub struct TaskModel {
 }
 
 impl TaskModel {
+    /// The world xy that the reset's draw offsets (TASKS.md §6) are taken from: Pusher's
+    /// object and Thrower's goal with their slides at 0; Striker's goal is drawn in world
+    /// coordinates (0, 0).
+    pub fn start_base(&self) -> [f64; 2] {
+        match (self.task, self.goal_placement) {
+            (Task::Pusher, _) => self.object_base.unwrap_or([0.0; 2]),
+            (Task::Thrower, GoalPlacement::Slides { base, .. }) => base,
+            _ => [0.0; 2],
+        }
+    }
+}
+
+impl TaskModel {
     /// Loads the task's embedded model, or the MJCF file at `path`.
     pub fn load(task: Task, path: Option<&Path>) -> Result<Arc<TaskModel>, EnvError> {
         let model = match path {
