@@ -80,9 +80,7 @@ impl TaskModel {
             _ => [0.0; 2],
         }
     }
-}
 
-impl TaskModel {
     /// Loads the task's embedded model, or the MJCF file at `path`.
     pub fn load(task: Task, path: Option<&Path>) -> Result<Arc<TaskModel>, EnvError> {
         let model = match path {
