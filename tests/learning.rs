@@ -9,6 +9,10 @@
 //! so its deterministic evaluation starts at about the zero policy's −54.
 //! Reaching ≥ 10 above that on 20 evaluation episodes needs the hand to move
 //! toward the object and push it, which only learning produces.
+//!
+//! Budget: at 120k env steps the final return over runs on a 2.0 GHz Xeon VM was
+//! −31.4 … −42.4 (9 runs, mean −36.4) and a clean-clone `.ci/run` got −44.9, under the bar; at 160k
+//! −31.2, −32.1, −31.8, −35.0 (~3 sd above it), for ~5 s more.
 
 mod common;
 
@@ -19,7 +23,7 @@ fn ppo_learns_pusher_dense_reward_on_a_small_budget() {
     let cfg = trgail::config::TrainConfig {
         algo: trgail::config::Algo::Ppo,
         reward: trgail_learner::RewardKind::Dense,
-        steps: 120_000,
+        steps: 160_000,
         actors: 2,
         envs_per_actor: 8,
         fragment_steps: 64,
