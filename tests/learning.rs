@@ -11,8 +11,8 @@
 //! toward the object and push it, which only learning produces.
 //!
 //! Budget: at 120k env steps the final return over runs on a 2.0 GHz Xeon VM was
-//! −31.4 … −42.4 (9 runs, mean −36.4) and a clean-clone `.ci/run` got −44.9, under the bar; at 160k
-//! −31.2, −32.1, −31.8, −35.0 (~3 sd above it), for ~5 s more.
+//! −31.4 … −42.4 (9 runs, mean −36.4) and a clean-clone `.ci/run` got −44.9, under
+//! the bar; at 160k −31.2, −32.1, −31.8, −35.0 (~3 sd above it), for ~5 s more.
 
 mod common;
 
