@@ -7,6 +7,17 @@
 //! m ← β1 m + (1 − β1) g,   v ← β2 v + (1 − β2) g²,   t ← t + 1
 //! p ← p − (lr / (1 − β1ᵗ)) · m / (sqrt(v) / sqrt(1 − β2ᵗ) + eps)
 //! ```
+//!
+//! One departure: a moment that falls below `f32::MIN_POSITIVE` (into the subnormal range)
+//! is stored as 0. A weight whose gradient has become exactly 0 (a first-layer column fed by
+//! an observation that normalizes to 0, such as a coordinate that never changes) otherwise
+//! decays into the subnormals and stays there, since `0.9 · m` of the smallest subnormals
+//! rounds back to `m`. Arithmetic on subnormals is slow on x86 (a microcode assist per
+//! operation on many cores): in a Pusher run 302 of the policy's and value's 11,979 moments
+//! were stuck there, which doubled the step's time on an AMD EPYC VM. The flush changes a
+//! step by at most `step_size · 1.2e-38 / eps` (nothing f32 can hold next to a weight), is
+//! an explicit comparison rather than the CPU's flush-to-zero mode, so the bits stay the
+//! same on every CPU, and it costs nothing measurable.
 
 use std::collections::BTreeMap;
 
@@ -319,9 +330,19 @@ fn update_base(x: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32], k: &StepC
     let (x, m, v, g) = (&mut x[..n], &mut m[..n], &mut v[..n], &g[..n]);
     for i in 0..n {
         let gi = g[i] * k.clip;
-        m[i] = k.b1 * m[i] + (1.0 - k.b1) * gi;
-        v[i] = k.b2 * v[i] + (1.0 - k.b2) * gi * gi;
+        m[i] = flush_subnormal(k.b1 * m[i] + (1.0 - k.b1) * gi);
+        v[i] = flush_subnormal(k.b2 * v[i] + (1.0 - k.b2) * gi * gi);
         x[i] -= k.step_size * m[i] / (v[i].sqrt() / k.bc2_sqrt + k.eps);
+    }
+}
+
+/// `x`, or 0 where `x` is subnormal (see the module doc); a select, so the loop vectorizes.
+#[inline(always)]
+fn flush_subnormal(x: f32) -> f32 {
+    if x.abs() < f32::MIN_POSITIVE {
+        0.0
+    } else {
+        x
     }
 }
 
@@ -360,6 +381,19 @@ mod tests {
         assert_eq!((x1, m1, v1), (x2, m2, v2));
         let plain: f64 = g.iter().map(|&x| f64::from(x) * f64::from(x)).sum();
         assert!((sum_squares(&g) - plain).abs() < 1e-12 * plain);
+    }
+
+    #[test]
+    fn moments_stuck_in_the_subnormal_range_become_zero() {
+        let tiny = f32::from_bits(4); // 5.6e-45, the fourth smallest subnormal
+        assert_eq!(0.9 * tiny, tiny, "without the flush the decay would stay there for good");
+        let k = StepConsts { clip: 1.0, step_size: 1e-3, bc2_sqrt: 0.5, b1: 0.9, b2: 0.999, eps: 1e-5 };
+        let (mut x, mut m, mut v) = (vec![0.5f32, 0.5], vec![tiny, 1e-3], vec![tiny, 1e-6]);
+        update(&mut x, &mut m, &mut v, &[0.0, 0.0], &k);
+        assert_eq!((m[0], v[0], x[0]), (0.0, 0.0, 0.5));
+        // Normal moments decay as before.
+        assert_eq!((m[1], v[1]), (0.9 * 1e-3, 0.999 * 1e-6));
+        assert!(x[1] < 0.5);
     }
 
     #[test]
