@@ -53,6 +53,32 @@ fn expert_record_writes_readable_demos() {
 }
 
 #[test]
+fn successes_only_discards_failed_episodes() {
+    // The Striker expert's sampled actions miss some strikes (2 of the shipped 15 score 0);
+    // with --successes-only every kept episode achieved the task, and the misses are counted.
+    let dir = common::temp_dir("successes");
+    let out_path = dir.join("s.mcap");
+    let expert = root().join("data/experts/striker.safetensors");
+    let out = trgail(&[
+        "expert", "record", "--policy", expert.to_str().unwrap(), "--task", "striker", "--episodes", "12",
+        "--stochastic", "--successes-only", "--out", out_path.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let demos = trgail::demos::read(&out_path).unwrap();
+    assert_eq!(demos.len(), 12);
+    assert!(demos.iter().all(|d| d.episode_scores[0] > 0), "{v}");
+    assert!(v["discarded"].as_u64().is_some(), "{v}");
+    // An expert that never achieves the task: a clear error after 20 × --episodes draws.
+    let zero = trgail(&[
+        "expert", "record", "--policy", expert.to_str().unwrap(), "--task", "thrower", "--episodes", "1",
+        "--successes-only", "--out", dir.join("z.mcap").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&zero.stderr);
+    assert!(!zero.status.success() && err.contains("--successes-only: 0 of 20"), "{err}");
+}
+
+#[test]
 fn bad_policy_and_demo_files_give_clear_errors() {
     let dir = common::temp_dir("badfiles");
     let junk = dir.join("junk.safetensors");

@@ -37,6 +37,7 @@ variants=(
   "sampled-gp0-ent|--demo-set sampled --grad-penalty 0 --disc-entropy 0.001"
   "demo-starts-100|--demo-starts 1"
   "demo-starts-50|--demo-starts 0.5"
+  "successes|--demos data/demos/{task}-sampled-successes.mcap"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"

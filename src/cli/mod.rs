@@ -304,6 +304,12 @@ pub struct ExpertRecordArgs {
     /// of taking its mean action: demonstrations whose action noise matches a sampling agent's.
     #[arg(long)]
     pub stochastic: bool,
+    /// Keep only episodes that achieve the task at least once (score > 0), drawing more
+    /// until --episodes are kept (at most 20 × --episodes episodes): a demonstration set
+    /// without failed attempts, as the paper's (its Thrower demonstrations score 87 in every
+    /// column). The drawn and discarded counts are printed.
+    #[arg(long)]
+    pub successes_only: bool,
     /// Seed of the resets (and of the action noise with --stochastic).
     #[arg(long, default_value_t = 2_000_000)]
     pub seed: u64,

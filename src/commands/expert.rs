@@ -19,7 +19,8 @@ struct Track {
 }
 
 /// Records `--episodes` trajectories (the expert's mean action, or sampled actions with
-/// `--stochastic`) and writes them to `--out`.
+/// `--stochastic`; with `--successes-only` only episodes that achieve the task) and writes
+/// them to `--out`.
 pub fn record(args: &ExpertRecordArgs) -> anyhow::Result<()> {
     let tm = load_task(&args.task)?;
     let (snap, extra) = load_policy_with_meta(&args.policy)?;
@@ -36,7 +37,17 @@ pub fn record(args: &ExpertRecordArgs) -> anyhow::Result<()> {
     let mut tracks: Vec<Track> = (0..n).map(|_| Track::default()).collect();
     let mut done: Vec<(u32, Track)> = Vec::new();
     let run = "demos";
+    let max_drawn = args.episodes.saturating_mul(20);
+    let (mut drawn, mut discarded) = (0usize, 0usize);
     while done.len() < args.episodes {
+        if drawn >= max_drawn {
+            anyhow::bail!(
+                "--successes-only: {} of {drawn} episodes achieved the task, {} wanted; \
+                 record fewer --episodes, or use a stronger expert",
+                done.len(),
+                args.episodes
+            );
+        }
         policy.act(&obs, &mut actions)?;
         let step = venv.step(&actions)?;
         for (e, t) in tracks.iter_mut().enumerate() {
@@ -49,7 +60,13 @@ pub fn record(args: &ExpertRecordArgs) -> anyhow::Result<()> {
         ended.sort();
         obs.copy_from_slice(step.obs);
         for (e, score) in ended {
-            done.push((score, std::mem::take(&mut tracks[e])));
+            let track = std::mem::take(&mut tracks[e]);
+            drawn += 1;
+            if args.successes_only && score == 0 {
+                discarded += 1;
+            } else {
+                done.push((score, track));
+            }
         }
     }
     done.truncate(args.episodes);
@@ -83,6 +100,8 @@ pub fn record(args: &ExpertRecordArgs) -> anyhow::Result<()> {
             "mean_score": mean,
             "expert_score": expert_score,
             "stochastic": args.stochastic,
+            "successes_only": args.successes_only,
+            "discarded": discarded,
             "scores": batches.iter().map(|b| b.episode_scores[0]).collect::<Vec<_>>(),
         })
     );
