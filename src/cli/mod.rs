@@ -285,7 +285,8 @@ pub struct ExportArgs {
 /// `trgail expert ...`
 #[derive(Debug, Subcommand)]
 pub enum ExpertCommand {
-    /// Run a policy deterministically and write its trajectories as ExpertBatch messages (MCAP).
+    /// Run a policy (its mean action, or sampled with --stochastic) and write its trajectories
+    /// as ExpertBatch messages (MCAP).
     Record(ExpertRecordArgs),
 }
 
