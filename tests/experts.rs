@@ -31,21 +31,27 @@ fn shipped_pusher_expert_scores_and_its_demos_read_back() {
     }
 }
 
+/// `trgail expert record --policy data/experts/<expert>.safetensors --task T --episodes K
+/// [flags] --out OUT`.
+fn record(expert: &str, task: &str, episodes: &str, flags: &[&str], out: &Path) -> std::process::Output {
+    let policy = root().join(format!("data/experts/{expert}.safetensors"));
+    let mut args = vec!["expert", "record", "--policy", policy.to_str().unwrap(), "--task", task, "--episodes", episodes];
+    args.extend_from_slice(flags);
+    args.extend(["--out", out.to_str().unwrap()]);
+    trgail(&args)
+}
+
 #[test]
 fn expert_record_writes_readable_demos() {
     let dir = common::temp_dir("record");
     let out_path = dir.join("d.mcap");
-    let expert = root().join("data/experts/pusher.safetensors");
-    let out = trgail(&[
-        "expert", "record", "--policy", expert.to_str().unwrap(), "--task", "pusher", "--episodes", "3",
-        "--out", out_path.to_str().unwrap(),
-    ]);
+    let out = record("pusher", "pusher", "3", &[], &out_path);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let demos = trgail::demos::read(&out_path).unwrap();
     assert_eq!(demos.len(), 3);
     // Deterministic: recording again with the same seed gives the same trajectories.
     let again = dir.join("e.mcap");
-    trgail(&["expert", "record", "--policy", expert.to_str().unwrap(), "--task", "pusher", "--episodes", "3", "--out", again.to_str().unwrap()]);
+    record("pusher", "pusher", "3", &[], &again);
     let b = trgail::demos::read(&again).unwrap();
     for (x, y) in demos.iter().zip(&b) {
         assert_eq!((&x.obs, &x.action), (&y.obs, &y.action));
@@ -58,11 +64,7 @@ fn successes_only_discards_failed_episodes() {
     // with --successes-only every kept episode achieved the task, and the misses are counted.
     let dir = common::temp_dir("successes");
     let out_path = dir.join("s.mcap");
-    let expert = root().join("data/experts/striker.safetensors");
-    let out = trgail(&[
-        "expert", "record", "--policy", expert.to_str().unwrap(), "--task", "striker", "--episodes", "12",
-        "--stochastic", "--successes-only", "--out", out_path.to_str().unwrap(),
-    ]);
+    let out = record("striker", "striker", "12", &["--stochastic", "--successes-only"], &out_path);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let demos = trgail::demos::read(&out_path).unwrap();
@@ -70,10 +72,7 @@ fn successes_only_discards_failed_episodes() {
     assert!(demos.iter().all(|d| d.episode_scores[0] > 0), "{v}");
     assert!(v["discarded"].as_u64().is_some(), "{v}");
     // An expert that never achieves the task: a clear error after 20 × --episodes draws.
-    let zero = trgail(&[
-        "expert", "record", "--policy", expert.to_str().unwrap(), "--task", "thrower", "--episodes", "1",
-        "--successes-only", "--out", dir.join("z.mcap").to_str().unwrap(),
-    ]);
+    let zero = record("striker", "thrower", "1", &["--successes-only"], &dir.join("z.mcap"));
     let err = String::from_utf8_lossy(&zero.stderr);
     assert!(!zero.status.success() && err.contains("--successes-only: 0 of 20"), "{err}");
 }
