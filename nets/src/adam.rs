@@ -13,8 +13,9 @@
 //! an observation that normalizes to 0, such as a coordinate that never changes) otherwise
 //! decays into the subnormals and stays there, since `0.9 · m` of the smallest subnormals
 //! rounds back to `m`. Arithmetic on subnormals is slow on x86 (a microcode assist per
-//! operation on many cores): in a Pusher run 302 of the policy's and value's 11,979 moments
-//! were stuck there, which doubled the step's time on an AMD EPYC VM. The flush changes a
+//! operation on many cores): a 160k-step Pusher run ended with 558 of its 23,838 moments
+//! (policy and value) stuck there, and 300 such moments doubled the step's time in a scratch
+//! loop on an AMD EPYC VM. The flush changes a
 //! step by at most `step_size · 1.2e-38 / eps` (nothing f32 can hold next to a weight), is
 //! an explicit comparison rather than the CPU's flush-to-zero mode, so the bits stay the
 //! same on every CPU, and it costs nothing measurable.

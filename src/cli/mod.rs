@@ -308,7 +308,7 @@ pub struct ExpertRecordArgs {
     /// Keep only episodes that achieve the task at least once (score > 0), drawing more
     /// until --episodes are kept (at most 20 × --episodes episodes): a demonstration set
     /// without failed attempts, as the paper's (its Thrower demonstrations score 87 in every
-    /// column). The drawn and discarded counts are printed.
+    /// column). How many were discarded is printed.
     #[arg(long)]
     pub successes_only: bool,
     /// Seed of the resets (and of the action noise with --stochastic).
