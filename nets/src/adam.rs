@@ -15,10 +15,9 @@
 //! rounds back to `m`. Arithmetic on subnormals is slow on x86 (a microcode assist per
 //! operation on many cores): a 160k-step Pusher run ended with 558 of its 23,838 moments
 //! (policy and value) stuck there, and 300 such moments doubled the step's time in a scratch
-//! loop on an AMD EPYC VM. The flush changes a
-//! step by at most `step_size · 1.2e-38 / eps` (nothing f32 can hold next to a weight), is
-//! an explicit comparison rather than the CPU's flush-to-zero mode, so the bits stay the
-//! same on every CPU, and it costs nothing measurable.
+//! loop on an AMD EPYC VM. The flush changes a step by at most `step_size · 1.2e-38 / eps`
+//! (nothing f32 can hold next to a weight), is an explicit comparison rather than the CPU's
+//! flush-to-zero mode, so the bits stay the same on every CPU, and costs nothing measurable.
 
 use std::collections::BTreeMap;
 

@@ -38,7 +38,7 @@ pub fn record(args: &ExpertRecordArgs) -> anyhow::Result<()> {
     let mut done: Vec<(u32, Track)> = Vec::new();
     let run = "demos";
     let max_drawn = args.episodes.saturating_mul(20);
-    let (mut drawn, mut discarded) = (0usize, 0usize);
+    let mut drawn = 0usize;
     while done.len() < args.episodes {
         if drawn >= max_drawn {
             anyhow::bail!(
@@ -62,13 +62,12 @@ pub fn record(args: &ExpertRecordArgs) -> anyhow::Result<()> {
         for (e, score) in ended {
             let track = std::mem::take(&mut tracks[e]);
             drawn += 1;
-            if args.successes_only && score == 0 {
-                discarded += 1;
-            } else {
+            if !(args.successes_only && score == 0) {
                 done.push((score, track));
             }
         }
     }
+    let discarded = drawn - done.len();
     done.truncate(args.episodes);
     let mean = done.iter().map(|(s, _)| *s as f64).sum::<f64>() / done.len() as f64;
     let expert_score = evaluated.unwrap_or(mean);
