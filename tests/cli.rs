@@ -87,6 +87,35 @@ fn bench_env_reports_ratio_against_raw_loop() {
     assert!(v["thread_scaling"].as_f64().unwrap() > 0.0);
 }
 
+/// `bench train` on a small shape: the ratio is the two rates', and `per_env_step` accounts
+/// for every role against the pure loop, with the model built from those figures.
+#[test]
+fn bench_train_accounts_every_role_per_env_step() {
+    let v = json_of(&["bench", "train", "--task", "pusher", "--seconds", "3", "--envs", "4", "--fragment-steps", "64", "--json"]);
+    let (e2e, pure) = (v["env_steps_per_s"].as_f64().unwrap(), v["pure_env_steps_per_s"].as_f64().unwrap());
+    assert!(e2e > 0.0 && pure > 0.0, "{v}");
+    assert!((v["ratio"].as_f64().unwrap() - e2e / pure).abs() < 1e-9);
+    let p = &v["per_env_step"];
+    let us = |role: &str| p[role]["cpu_us"].as_f64().unwrap_or_else(|| panic!("no {role}.cpu_us: {p}"));
+    let (pure_us, actors, learner, rest) = (us("pure"), us("actors"), us("learner"), p["rest_cpu_us"].as_f64().unwrap());
+    assert!(pure_us > 0.0 && actors > 0.0 && learner > 0.0 && rest.is_finite(), "{p}");
+    let model = p["ratio_model"].as_f64().unwrap();
+    assert!((model - pure_us / (actors + learner + rest)).abs() < 1e-9 * model, "{p}");
+    let roofline = p["learner_at_roofline_us"].as_f64().unwrap();
+    assert!(roofline > 0.0 && roofline < learner, "the learner is never faster than its bare products: {p}");
+    assert!(p["ratio_if_learner_at_roofline"].as_f64().unwrap() > model, "{p}");
+    // Hardware counters where the machine has them: then both sides count work.
+    for role in ["pure", "actors", "learner"] {
+        let c = &p[role];
+        assert!(c["instructions"].is_null() || c["instructions"].as_f64().unwrap() > 0.0, "{c}");
+        assert!(c["system_us"].as_f64().unwrap() >= 0.0 && c["involuntary_switches_per_1k"].as_f64().unwrap() >= 0.0, "{c}");
+    }
+    if let (Some(a), Some(b)) = (p["actors"]["instructions"].as_f64(), p["pure"]["instructions"].as_f64()) {
+        // The same envs and inference: within a factor of 2 of each other per step.
+        assert!(a / b > 0.5 && a / b < 2.0, "actors {a} against pure {b} instructions per step");
+    }
+}
+
 #[test]
 fn bad_inputs_give_one_clear_line() {
     assert_clean_error(&["env", "info", "--task", "walker"], "unknown task");

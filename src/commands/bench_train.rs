@@ -20,14 +20,18 @@
 //! publishing / waiting seconds, the discriminator's training and publishing, and every
 //! role's CPU seconds against the process's. `roofline` sets the update's GFLOP/s against
 //! bare loops of the same matrix products (candle's matmul and the learner's own kernels),
-//! measured first in the same run.
+//! measured first in the same run. `per_env_step` puts every role's CPU µs, instructions and
+//! cycles per env step (hardware counters where the machine has them) beside the pure loop's,
+//! and models `ratio` from them: whether the gap is the actors' or the learner's, and whether
+//! it is more work or the same work in more cycles.
 
 use super::print_json;
 use crate::run::embedded::train_embedded;
 use crate::run::{RunContext, Timeouts};
 use crate::cli::BenchTrainArgs;
 use crate::config::{Algo, TrainConfig};
-use crate::run::cpu::process_cpu_s;
+use crate::run::counters::ThreadCounts;
+use crate::run::cpu::{process_cpu_s, ThreadStart};
 use serde_json::{json, Value};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
@@ -69,7 +73,7 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
     // A B B A: two windows of half the time each, so a linear drift of the machine's speed
     // (this VM's drifts ±15% within minutes) hits both sides alike.
     let half = args.seconds / 2.0;
-    let pure_a = pure_env_steps_per_s(&cfg, half)?;
+    let pure_a = pure_env_run(&cfg, half)?;
     let first = timed_run(&cfg, &run_dir.join("1"), half)?;
     let ppo_cfg = TrainConfig { algo: Algo::Ppo, ..cfg.clone() };
     let baseline = if cfg.algo == Algo::Ppo {
@@ -80,11 +84,12 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
         Some([steps_per_s(&[&b1]), steps_per_s(&[&b2]), steps_per_s(&[&b1, &b2])])
     };
     let second = timed_run(&cfg, &run_dir.join("2"), half)?;
-    let pure_b = pure_env_steps_per_s(&cfg, half)?;
-    let pure = (pure_a + pure_b) / 2.0;
+    let pure_b = pure_env_run(&cfg, half)?;
+    let pure_both = pure_a.merged(&pure_b);
+    let pure = pure_both.steps_per_s;
     let e2e = steps_per_s(&[&first, &second]);
     let windows = json!({
-        "pure_env_steps_per_s": [pure_a, pure_b],
+        "pure_env_steps_per_s": [pure_a.steps_per_s, pure_b.steps_per_s],
         "env_steps_per_s": [steps_per_s(&[&first]), steps_per_s(&[&second])],
         "startup_s": [first["startup_s"].clone(), second["startup_s"].clone()],
         "ppo_env_steps_per_s": baseline.map(|b| [b[0], b[1]]),
@@ -106,7 +111,8 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
         "updates": summary["updates"].as_u64().unwrap_or(0) + second["updates"].as_u64().unwrap_or(0),
         "windows": windows,
         "profile": profile(&summary),
-        "roofline": roofline(&summary["profile"], &spec, rows, gemm),
+        "roofline": roofline(&summary["profile"], &spec, rows, &gemm),
+        "per_env_step": per_env_step(&summary, &pure_both, super::roofline::update_flops_per_sample_epoch(&spec), gemm.candle.max(gemm.host)),
     });
     if let Some(ppo) = baseline {
         v["ppo_env_steps_per_s"] = json!(ppo);
@@ -154,6 +160,53 @@ fn profile(summary: &Value) -> Value {
     })
 }
 
+/// One role's cost per env step: CPU µs (and the kernel's part of it), user-space instructions and cycles, their ratio, and
+/// how often the scheduler preempted it per 1,000 steps.
+fn step_costs(cpu_s: f64, counts: &ThreadCounts, env_steps: f64) -> Value {
+    let per = |x: Option<u64>| x.map(|x| x as f64 / env_steps.max(1.0));
+    let ipc = match (counts.instructions, counts.cycles) {
+        (Some(i), Some(c)) if c > 0 => Some(i as f64 / c as f64),
+        _ => None,
+    };
+    json!({
+        "cpu_us": cpu_s / env_steps.max(1.0) * 1e6,
+        "system_us": counts.system_s / env_steps.max(1.0) * 1e6,
+        "instructions": per(counts.instructions),
+        "cycles": per(counts.cycles),
+        "ipc": ipc,
+        "involuntary_switches_per_1k": counts.involuntary_switches as f64 / env_steps.max(1.0) * 1e3,
+    })
+}
+
+/// The first end-to-end window's cost per env step by role against the pure loop's (both
+/// its windows), and what `ratio` would be if one part cost what it does in isolation:
+/// `ratio ≈ pure / (actors + learner + rest)` (all in CPU µs per step, the machine's cores
+/// fully used), with the learner at its roofline (the update's FLOPs at the bare GEMM rate)
+/// or the actors at the pure loop's cost.
+fn per_env_step(summary: &Value, pure: &PureRun, flops_per_sample_epoch: f64, roofline_gflops: f64) -> Value {
+    let actors = summary["actors"].as_array().map(Vec::as_slice).unwrap_or_default();
+    let steps = actors.iter().filter_map(|a| a["env_steps"].as_u64()).sum::<u64>() as f64;
+    let actor_cpu: f64 = actors.iter().filter_map(|a| a["cpu_s"].as_f64()).sum();
+    let actor_counts = actors.iter().map(|a| ThreadCounts::from_json(&a["counters"])).reduce(|a, b| a.plus(&b)).unwrap_or_default();
+    let learner_cpu = summary["cpu_s"].as_f64().unwrap_or(f64::NAN);
+    let rest_cpu = summary["process_cpu_s"].as_f64().unwrap_or(f64::NAN) - actor_cpu - learner_cpu;
+    let us = |cpu: f64| cpu / steps.max(1.0) * 1e6;
+    let pure_us = pure.cpu_s / (pure.env_steps as f64).max(1.0) * 1e6;
+    let (a, l, r) = (us(actor_cpu), us(learner_cpu), us(rest_cpu));
+    let sample_epochs = summary["profile"]["sample_epochs"].as_f64().unwrap_or(0.0);
+    let roofline_us = sample_epochs * flops_per_sample_epoch / (roofline_gflops * 1e9).max(1e-9) / steps.max(1.0) * 1e6;
+    json!({
+        "pure": step_costs(pure.cpu_s, &pure.counts, pure.env_steps as f64),
+        "actors": step_costs(actor_cpu, &actor_counts, steps),
+        "learner": step_costs(learner_cpu, &ThreadCounts::from_json(&summary["counters"]), steps),
+        "rest_cpu_us": r,
+        "learner_at_roofline_us": roofline_us,
+        "ratio_model": pure_us / (a + l + r),
+        "ratio_if_learner_at_roofline": pure_us / (a + roofline_us + r),
+        "ratio_if_actors_as_pure": pure_us / (pure_us + l + r),
+    })
+}
+
 /// GFLOP/s of bare matrix-product loops on the update's shapes, measured in the same run.
 struct Gemm {
     /// candle's matmul.
@@ -164,7 +217,7 @@ struct Gemm {
 
 /// The update's throughput against bare GEMM loops on the same shapes: the faster of the two
 /// is the roofline.
-fn roofline(learner: &Value, spec: &NetSpec, rows: usize, gemm: Gemm) -> Value {
+fn roofline(learner: &Value, spec: &NetSpec, rows: usize, gemm: &Gemm) -> Value {
     let f = |k: &str| learner[k].as_f64().unwrap_or(0.0);
     let t = &learner["update"];
     let fb = t["forward_s"].as_f64().unwrap_or(0.0) + t["backward_s"].as_f64().unwrap_or(0.0);
@@ -237,36 +290,69 @@ fn timed_run(cfg: &TrainConfig, run_dir: &std::path::Path, seconds: f64) -> anyh
     Ok(summary)
 }
 
+/// The pure-env loop of one window: its rate and what its threads spent.
+#[derive(Debug, Clone, Copy, Default)]
+struct PureRun {
+    steps_per_s: f64,
+    env_steps: u64,
+    cpu_s: f64,
+    counts: ThreadCounts,
+}
+
+impl PureRun {
+    /// Both windows together (the rate is the mean of theirs, as the ratio uses it).
+    fn merged(&self, other: &PureRun) -> PureRun {
+        PureRun {
+            steps_per_s: (self.steps_per_s + other.steps_per_s) / 2.0,
+            env_steps: self.env_steps + other.env_steps,
+            cpu_s: self.cpu_s + other.cpu_s,
+            counts: self.counts.plus(&other.counts),
+        }
+    }
+}
+
 /// The actors' envs with policy inference only: `cfg.actors` threads, `seconds` long.
-fn pure_env_steps_per_s(cfg: &TrainConfig, seconds: f64) -> anyhow::Result<f64> {
+fn pure_env_run(cfg: &TrainConfig, seconds: f64) -> anyhow::Result<PureRun> {
     let tm = TaskModel::load(cfg.task.parse()?, None)?;
     let spec = NetSpec { obs_dim: OBS_DIM as u32, act_dim: ACT_DIM as u32, ..NetSpec::default() };
     let snap = Ppo::new(cfg.ppo.clone(), spec)?.snapshot(Header::new("bench", "bench", 0))?;
     let steps = Arc::new(AtomicU64::new(0));
     let start = Instant::now();
-    let results: Vec<anyhow::Result<()>> = std::thread::scope(|s| {
+    let results: Vec<anyhow::Result<(f64, ThreadCounts)>> = std::thread::scope(|s| {
         let handles: Vec<_> = (0..cfg.actors)
             .map(|i| {
                 let (tm, snap, steps) = (tm.clone(), snap.clone(), steps.clone());
-                s.spawn(move || -> anyhow::Result<()> {
+                // Named, so a profiler tells these threads from the learner's and the actors'.
+                std::thread::Builder::new().name(format!("pure-{i}")).spawn_scoped(s, move || -> anyhow::Result<(f64, ThreadCounts)> {
                     let n = cfg.envs_per_actor;
                     let mut venv = VecEnv::new(tm, n, cfg.threads_per_actor, env_seed(0, i))?;
                     let mut policy = SnapshotPolicy::new(InferencePolicy::from_snapshot(&snap)?, false, i as u64);
                     let mut obs = venv.reset()?.to_vec();
                     let mut actions = vec![0.0; n * ACT_DIM];
+                    let own = ThreadStart::now();
                     while start.elapsed().as_secs_f64() < seconds {
                         policy.act(&obs, &mut actions)?;
                         obs.copy_from_slice(venv.step(&actions)?.obs);
                         steps.fetch_add(n as u64, Ordering::Relaxed);
                     }
-                    Ok(())
+                    Ok(own.elapsed())
                 })
             })
             .collect();
-        handles.into_iter().map(|h| h.join().unwrap_or_else(|_| Err(anyhow::anyhow!("thread panicked")))).collect()
+        handles
+            .into_iter()
+            .map(|h| match h {
+                Ok(h) => h.join().unwrap_or_else(|_| Err(anyhow::anyhow!("thread panicked"))),
+                Err(e) => Err(anyhow::anyhow!("cannot start a pure-env thread: {e}")),
+            })
+            .collect()
     });
-    for r in results {
-        r?;
+    let env_steps = steps.load(Ordering::Relaxed);
+    let mut run = PureRun { steps_per_s: env_steps as f64 / start.elapsed().as_secs_f64(), env_steps, ..PureRun::default() };
+    for (i, r) in results.into_iter().enumerate() {
+        let (cpu_s, counts) = r?;
+        run.cpu_s += cpu_s;
+        run.counts = if i == 0 { counts } else { run.counts.plus(&counts) };
     }
-    Ok(steps.load(Ordering::Relaxed) as f64 / start.elapsed().as_secs_f64())
+    Ok(run)
 }

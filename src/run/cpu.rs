@@ -21,13 +21,35 @@ fn clock_s(id: libc::clockid_t) -> f64 {
     ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
 }
 
-/// Adds `cpu_s` (the CPU seconds since `since`, on this thread) to a role's summary when
-/// it is a JSON object.
-pub fn with_thread_cpu(mut summary: serde_json::Value, since: f64) -> serde_json::Value {
-    if let Some(o) = summary.as_object_mut() {
-        o.insert("cpu_s".into(), serde_json::json!(thread_cpu_s() - since));
+/// A thread's CPU clock and [counters](super::counters) from one point on: what a role's
+/// summary reports of its own thread.
+#[derive(Debug)]
+pub struct ThreadStart {
+    cpu_s: f64,
+    counters: super::counters::ThreadCounters,
+}
+
+impl ThreadStart {
+    /// Starts measuring the calling thread.
+    pub fn now() -> Self {
+        Self { cpu_s: thread_cpu_s(), counters: super::counters::ThreadCounters::start() }
     }
-    summary
+
+    /// CPU seconds and counts since [`ThreadStart::now`] (call it on the same thread).
+    pub fn elapsed(&self) -> (f64, super::counters::ThreadCounts) {
+        (thread_cpu_s() - self.cpu_s, self.counters.read())
+    }
+
+    /// Adds `cpu_s` and `counters` (since [`ThreadStart::now`], on this thread) to a summary
+    /// when it is a JSON object.
+    pub fn annotate(&self, mut summary: serde_json::Value) -> serde_json::Value {
+        let (cpu_s, counts) = self.elapsed();
+        if let Some(o) = summary.as_object_mut() {
+            o.insert("cpu_s".into(), serde_json::json!(cpu_s));
+            o.insert("counters".into(), counts.to_json());
+        }
+        summary
+    }
 }
 
 #[cfg(test)]
@@ -55,8 +77,10 @@ mod tests {
         let t1 = thread_cpu_s();
         std::thread::sleep(std::time::Duration::from_millis(30));
         assert!(thread_cpu_s() - t1 < 0.01);
-        let v = with_thread_cpu(serde_json::json!({"a": 1}), t1);
+        let start = ThreadStart::now();
+        let v = start.annotate(serde_json::json!({"a": 1}));
         assert!(v["cpu_s"].as_f64().unwrap() >= 0.0);
-        assert_eq!(with_thread_cpu(serde_json::json!(3), t1), serde_json::json!(3));
+        assert!(v["counters"]["involuntary_switches"].is_u64(), "{v}");
+        assert_eq!(start.annotate(serde_json::json!(3)), serde_json::json!(3));
     }
 }

@@ -180,9 +180,9 @@ impl Role for LearnerRole {
     /// Trains until the step budget is used (or `stop`), then evaluates the
     /// final and best policies and writes the run's files. Returns summary.json's content.
     fn run(mut self, stop: Arc<AtomicBool>) -> anyhow::Result<serde_json::Value> {
-        let cpu = super::cpu::thread_cpu_s();
+        let start = super::cpu::ThreadStart::now();
         let summary = self.service.run(&mut self.link, &stop)?;
-        let cpu_s = super::cpu::thread_cpu_s() - cpu;
+        let (cpu_s, counters) = start.elapsed();
         self.actors.ended.store(true, Ordering::Relaxed);
         // The helpers stop now (the evaluation below needs none of them) and exit with success.
         if let Ok(key) = self.bus.keys().status("learner") {
@@ -237,6 +237,7 @@ impl Role for LearnerRole {
             "fragments_by_actor": summary.fragments_by_actor,
             "profile": summary.profile,
             "cpu_s": cpu_s,
+            "counters": counters.to_json(),
         });
         std::fs::write(self.run_dir.join("summary.json"), serde_json::to_string_pretty(&out)?)
             .with_context(|| format!("write {}/summary.json", self.run_dir.display()))?;

@@ -8,10 +8,12 @@
 //! - [`learner`]: PPO over zenoh and the run's files (config.toml, checkpoints/, metrics.csv,
 //!   summary.json, curve.svg), with [`monitor`] (metrics, progress bar) and [`plot`];
 //! - [`discriminator`], [`expert_stream`], [`actor`], [`recorder`]: the other roles;
-//! - [`evaluate`]: deterministic evaluation of a snapshot; [`cpu`]: the roles' CPU seconds.
+//! - [`evaluate`]: deterministic evaluation of a snapshot; [`cpu`], [`counters`]: the roles' CPU seconds,
+//!   instructions, cycles and context switches.
 
 pub mod actor;
 mod context;
+pub mod counters;
 pub mod cpu;
 pub mod discriminator;
 pub mod embedded;

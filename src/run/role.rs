@@ -23,12 +23,13 @@ pub struct Running {
 }
 
 /// Runs `role` on a thread named `name` until `stop` is set (or its own end); an object
-/// summary gets the thread's CPU seconds as `cpu_s`.
+/// summary gets the thread's CPU seconds as `cpu_s` and its
+/// [counts](super::counters) as `counters`.
 pub fn spawn<R: Role>(name: &str, role: R, stop: Arc<AtomicBool>) -> anyhow::Result<Running> {
     let handle = std::thread::Builder::new().name(name.to_string()).spawn(move || {
-        let cpu = super::cpu::thread_cpu_s();
+        let start = super::cpu::ThreadStart::now();
         let summary = role.run(stop)?;
-        Ok(super::cpu::with_thread_cpu(serde_json::to_value(summary)?, cpu))
+        Ok(start.annotate(serde_json::to_value(summary)?))
     })?;
     Ok(Running { name: name.to_string(), handle })
 }
