@@ -1,6 +1,7 @@
-//! Throughput of `Ppo::update` on a 16,384-transition batch of the arm tasks' shape (23-dim
-//! observations, 7-dim actions, 100-step episodes), default config (10 epochs × 32
-//! minibatches of 512).
+//! Throughput of `Ppo::update` on batches of the arm tasks' shape (23-dim observations, 7-dim
+//! actions, 100-step episodes), default config (10 epochs × 32 minibatches): by default the
+//! batch `trgail bench train` updates on (2 actors × 8 envs × 256 steps = 4,096 transitions,
+//! minibatches of 128); `BENCH_ENVS` and `BENCH_STEPS` set envs per actor and steps.
 //!
 //! ```sh
 //! RAYON_NUM_THREADS=1 cargo run --release -p trgail-learner --example bench_update
@@ -71,12 +72,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let cfg = PpoConfig::default();
     let mut ppo = Ppo::new(cfg.clone(), cfg.net_spec(23, 7))?;
     let mut rng = StdRng::seed_from_u64(0);
-    let updates = 4;
+    let var = |name: &str, default: usize| std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default);
+    let (envs, steps) = (var("BENCH_ENVS", 8), var("BENCH_STEPS", 256));
+    let updates = 8;
     let mut rates = Vec::new();
     for u in 0..updates {
         let policy =
             InferencePolicy::from_snapshot(&ppo.snapshot(Header::new("bench", "learner", u))?)?;
-        let batch = fragments(&policy, 16, 16, 64, &mut rng);
+        let batch = fragments(&policy, 2, envs, steps, &mut rng);
         let rewards: Vec<Vec<f32>> = batch.iter().map(|f| f.dense_reward.clone()).collect();
         let t = Instant::now();
         let m = ppo.update(&batch, &rewards, u as f64 / updates as f64)?;

@@ -284,6 +284,63 @@ simd_kernels!(avx2, "avx2,fma", __m256, 8,
     _mm256_setzero_ps, _mm256_loadu_ps, _mm256_storeu_ps, _mm256_set1_ps, _mm256_fmadd_ps,
     (2, 6), (1, 12));
 
+/// `out[j] = Σ_r m[r · ld + j]` over the first `rows` rows, for `j < out.len()`, summed in
+/// row order from 0 (the same bits as the plain loop): a bias gradient `∂b = ∂Zᵀ · 1`.
+/// Columns go 16 at a time through accumulators that stay in registers, compiled for
+/// AVX-512 or AVX2 where the CPU has them; `ld` must be a whole number of 16-column blocks at
+/// least `out.len()` wide, as [`padded`] gives (the lanes beyond `out.len()` are read, not
+/// kept).
+///
+/// # Panics
+///
+/// If `ld` is not a multiple of 16 at least `out.len()`, or `m` is shorter than `rows × ld`.
+pub fn column_sums(m: &[f32], rows: usize, ld: usize, out: &mut [f32]) {
+    assert!(ld.is_multiple_of(16) && ld >= out.len() && m.len() >= rows * ld, "column sums: {rows} rows of {ld} for {} columns do not fit", out.len());
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU supports AVX-512F (checked just above).
+            return unsafe { column_sums_avx512(m, rows, ld, out) };
+        }
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked just above).
+            return unsafe { column_sums_avx2(m, rows, ld, out) };
+        }
+    }
+    column_sums_base(m, rows, ld, out)
+}
+
+#[inline(always)]
+fn column_sums_base(m: &[f32], rows: usize, ld: usize, out: &mut [f32]) {
+    for (c0, dst) in (0..out.len()).step_by(16).zip(out.chunks_mut(16)) {
+        let mut acc = [0.0f32; 16];
+        for row in m.chunks_exact(ld).take(rows) {
+            for (a, &x) in acc.iter_mut().zip(&row[c0..c0 + 16]) {
+                *a += x;
+            }
+        }
+        dst.copy_from_slice(&acc[..dst.len()]);
+    }
+}
+
+/// # Safety
+///
+/// The CPU must support AVX-512F.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn column_sums_avx512(m: &[f32], rows: usize, ld: usize, out: &mut [f32]) {
+    column_sums_base(m, rows, ld, out)
+}
+
+/// # Safety
+///
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn column_sums_avx2(m: &[f32], rows: usize, ld: usize, out: &mut [f32]) {
+    column_sums_base(m, rows, ld, out)
+}
+
 /// Rounds `n` up to a whole number of the widest vectors (16 floats): the padded row length
 /// that lets [`gemm`] run every column in SIMD.
 pub fn padded(n: usize) -> usize {
@@ -395,6 +452,24 @@ mod tests {
         let a = [1.0f32; 4];
         let mut c = [0.0f32; 3];
         gemm(Strided::rows(&a, 2, 2, 2), RowMajor { data: &a, stride: 2 }, 2, &mut c, 2, None);
+    }
+
+    #[test]
+    fn column_sums_are_the_plain_loops_bits() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(8);
+        for &(rows, n) in &[(128, 64), (128, 7), (37, 1), (5, 23), (0, 16)] {
+            let ld = padded(n);
+            let m: Vec<f32> = (0..rows * ld).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let mut want = vec![0.0f32; n];
+            for row in m.chunks_exact(ld) {
+                for (w, &x) in want.iter_mut().zip(row) {
+                    *w += x;
+                }
+            }
+            let mut got = vec![f32::NAN; n];
+            column_sums(&m, rows, ld, &mut got);
+            assert_eq!(got.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), want.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), "{rows} × {n}");
+        }
     }
 
     #[test]

@@ -17,7 +17,8 @@
 //!
 //! [`Mlp`]: crate::Mlp
 
-use crate::gemm::{gemm, padded, zeroed, RowMajor, Strided};
+use crate::gemm::{column_sums, gemm, padded, zeroed, RowMajor, Strided};
+use crate::transpose::transpose_into;
 use crate::tanh::{tanh_backward_in_place, tanh_into};
 
 /// One layer's parameters: weight `[out × in]` row-major, bias `[out]`.
@@ -120,11 +121,7 @@ impl HostMlp {
             assert!(w.len() == input * output && b.len() == output, "host MLP: layer {l} is not [{output} × {input}]");
             let ld = padded(output);
             let wt = &mut self.wt[l];
-            for (o, row) in w.chunks_exact(input.max(1)).enumerate() {
-                for (p, &v) in row.iter().enumerate() {
-                    wt[p * ld + o] = v;
-                }
-            }
+            transpose_into(w, output, input, wt, ld);
             self.bias[l][..output].copy_from_slice(b);
             let (done, rest) = self.outs.split_at_mut(l);
             let (h, stride) = match done.last() {
@@ -186,12 +183,7 @@ impl HostMlp {
                     dst.copy_from_slice(&src[..input]);
                 }
             }
-            db.fill(0.0);
-            for row in dz.chunks_exact(ld_out).take(rows) {
-                for (d, &g) in db.iter_mut().zip(row) {
-                    *d += g;
-                }
-            }
+            column_sums(dz, rows, ld_out, db);
             if l > 0 {
                 // ∂H_in = ∂Z · W, then through the tanh that made H_in.
                 let w = params[l].0;

@@ -64,6 +64,7 @@ mod linear;
 mod normalize;
 mod policy;
 mod tanh;
+pub mod transpose;
 mod weights;
 
 pub use adam::{Adam, BETA1, BETA2};
