@@ -37,5 +37,6 @@ case $part in
   24|all) run --tasks striker --trajectories 1 --algos gail --seeds 3 ;;&
   25|all) run_5m --trajectories 1 --algos trgail --seeds 3 ;;&
   26|all) run --tasks pusher,striker --trajectories 1,5,10,15 --algos bc+ppo --seeds 3 ;;&
+  27|all) run_5m --trajectories 5,10,1 --algos trgail --seed-list 3,4 ;;&
   *) ;;
 esac
