@@ -95,6 +95,10 @@ fn bench_train_accounts_every_role_per_env_step() {
     let (e2e, pure) = (v["env_steps_per_s"].as_f64().unwrap(), v["pure_env_steps_per_s"].as_f64().unwrap());
     assert!(e2e > 0.0 && pure > 0.0, "{v}");
     assert!((v["ratio"].as_f64().unwrap() - e2e / pure).abs() < 1e-9);
+    // Pure, end to end, end to end, pure: each window's stolen share of the machine.
+    let steal = v["windows"]["steal_share"].as_array().unwrap();
+    assert_eq!(steal.len(), 4, "{v}");
+    assert!(steal.iter().all(|s| s.is_null() || s.as_f64().is_some_and(|x| (0.0..=1.0).contains(&x))), "{steal:?}");
     let p = &v["per_env_step"];
     let us = |role: &str| p[role]["cpu_us"].as_f64().unwrap_or_else(|| panic!("no {role}.cpu_us: {p}"));
     let (pure_us, actors, learner, rest) = (us("pure"), us("actors"), us("learner"), p["rest_cpu_us"].as_f64().unwrap());

@@ -20,7 +20,9 @@
 //! publishing / waiting seconds, the discriminator's training and publishing, and every
 //! role's CPU seconds against the process's. `roofline` sets the update's GFLOP/s against
 //! bare loops of the same matrix products (candle's matmul and the learner's own kernels),
-//! measured first in the same run. `per_env_step` puts every role's CPU µs, instructions and
+//! measured first in the same run. `windows.steal_share` is the share of the machine's CPU
+//! time the hypervisor took in each window, in the order they ran (a shared VM's noise,
+//! named). `per_env_step` puts every role's CPU µs, instructions and
 //! cycles per env step (hardware counters where the machine has them) beside the pure loop's,
 //! and models `ratio` from them: whether the gap is the actors' or the learner's, and whether
 //! it is more work or the same work in more cycles.
@@ -31,7 +33,7 @@ use crate::run::{RunContext, Timeouts};
 use crate::cli::BenchTrainArgs;
 use crate::config::{Algo, TrainConfig};
 use crate::run::counters::ThreadCounts;
-use crate::run::cpu::{process_cpu_s, ThreadStart};
+use crate::run::cpu::{process_cpu_s, MachineTicks, ThreadStart};
 use serde_json::{json, Value};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
@@ -73,18 +75,32 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
     // A B B A: two windows of half the time each, so a linear drift of the machine's speed
     // (this VM's drifts ±15% within minutes) hits both sides alike.
     let half = args.seconds / 2.0;
-    let pure_a = pure_env_run(&cfg, half)?;
-    let first = timed_run(&cfg, &run_dir.join("1"), half)?;
+    // The share of the machine's CPU time the hypervisor took in each window, in order.
+    let mut steal = Vec::new();
+    let mut window = |f: &mut dyn FnMut() -> anyhow::Result<Value>| -> anyhow::Result<Value> {
+        let before = MachineTicks::now();
+        let v = f()?;
+        steal.push(before.zip(MachineTicks::now()).map(|(a, b)| a.steal_share(&b)));
+        Ok(v)
+    };
+    let mut pure_runs = Vec::new();
+    let pure = |pure_runs: &mut Vec<PureRun>| -> anyhow::Result<Value> {
+        pure_runs.push(pure_env_run(&cfg, half)?);
+        Ok(Value::Null)
+    };
+    window(&mut || pure(&mut pure_runs))?;
+    let first = window(&mut || timed_run(&cfg, &run_dir.join("1"), half))?;
     let ppo_cfg = TrainConfig { algo: Algo::Ppo, ..cfg.clone() };
     let baseline = if cfg.algo == Algo::Ppo {
         None
     } else {
-        let b1 = timed_run(&ppo_cfg, &run_dir.join("ppo-1"), half)?;
-        let b2 = timed_run(&ppo_cfg, &run_dir.join("ppo-2"), half)?;
+        let b1 = window(&mut || timed_run(&ppo_cfg, &run_dir.join("ppo-1"), half))?;
+        let b2 = window(&mut || timed_run(&ppo_cfg, &run_dir.join("ppo-2"), half))?;
         Some([steps_per_s(&[&b1]), steps_per_s(&[&b2]), steps_per_s(&[&b1, &b2])])
     };
-    let second = timed_run(&cfg, &run_dir.join("2"), half)?;
-    let pure_b = pure_env_run(&cfg, half)?;
+    let second = window(&mut || timed_run(&cfg, &run_dir.join("2"), half))?;
+    window(&mut || pure(&mut pure_runs))?;
+    let (pure_a, pure_b) = (pure_runs[0], pure_runs[1]);
     let pure_both = pure_a.merged(&pure_b);
     let pure = pure_both.steps_per_s;
     let e2e = steps_per_s(&[&first, &second]);
@@ -93,6 +109,7 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
         "env_steps_per_s": [steps_per_s(&[&first]), steps_per_s(&[&second])],
         "startup_s": [first["startup_s"].clone(), second["startup_s"].clone()],
         "ppo_env_steps_per_s": baseline.map(|b| [b[0], b[1]]),
+        "steal_share": steal,
     });
     let baseline = baseline.map(|b| b[2]);
     let summary = first;

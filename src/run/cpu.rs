@@ -1,5 +1,6 @@
 //! CPU seconds of the calling thread and of the whole process (Linux clocks): what each role
-//! of a run burned, beside its wall time, in summary.json and `trgail bench train`.
+//! of a run burned, beside its wall time, in summary.json and `trgail bench train`; and the
+//! machine's stolen CPU time (`/proc/stat`), which a benchmark on a shared VM must report.
 
 /// CPU seconds the calling thread has used so far (NaN if the clock is unavailable).
 pub fn thread_cpu_s() -> f64 {
@@ -9,6 +10,40 @@ pub fn thread_cpu_s() -> f64 {
 /// CPU seconds every thread of this process has used so far (NaN if unavailable).
 pub fn process_cpu_s() -> f64 {
     clock_s(libc::CLOCK_PROCESS_CPUTIME_ID)
+}
+
+/// The whole machine's CPU time by state since boot, from the `cpu` line of `/proc/stat`
+/// (clock ticks; `None` where it cannot be read).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MachineTicks {
+    /// Every state together (user, nice, system, idle, iowait, irq, softirq, steal).
+    pub total: u64,
+    /// Time the hypervisor ran something else while this VM's CPUs wanted to run.
+    pub steal: u64,
+}
+
+impl MachineTicks {
+    /// Now.
+    pub fn now() -> Option<MachineTicks> {
+        Self::parse(&std::fs::read_to_string("/proc/stat").ok()?)
+    }
+
+    /// The `cpu` line of a `/proc/stat` text.
+    pub fn parse(stat: &str) -> Option<MachineTicks> {
+        let line = stat.lines().find(|l| l.starts_with("cpu "))?;
+        let v: Vec<u64> = line.split_whitespace().skip(1).take(8).map(|x| x.parse().ok()).collect::<Option<_>>()?;
+        (v.len() == 8).then(|| MachineTicks { total: v.iter().sum(), steal: v[7] })
+    }
+
+    /// The share of the machine's CPU time stolen between `self` and `later` (0–1; NaN if
+    /// no time passed).
+    pub fn steal_share(&self, later: &MachineTicks) -> f64 {
+        let total = later.total.saturating_sub(self.total);
+        if total == 0 {
+            return f64::NAN;
+        }
+        later.steal.saturating_sub(self.steal) as f64 / total as f64
+    }
 }
 
 fn clock_s(id: libc::clockid_t) -> f64 {
@@ -55,6 +90,21 @@ impl ThreadStart {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn steal_is_the_eighth_state_of_the_cpu_line() {
+        let before = MachineTicks::parse("cpu  100 0 20 500 1 0 2 7 0 0\ncpu0 50 0 10 250 0 0 1 3 0 0\n").unwrap();
+        let after = MachineTicks::parse("cpu  160 0 30 520 1 0 2 17 0 0\n").unwrap();
+        assert_eq!((before.total, before.steal), (630, 7));
+        assert!((before.steal_share(&after) - 10.0 / 100.0).abs() < 1e-12);
+        assert!(before.steal_share(&before).is_nan());
+        assert_eq!(MachineTicks::parse("cpu0 1 2 3\n"), None);
+        assert_eq!(MachineTicks::parse("cpu  1 2 x 4 5 6 7 8\n"), None);
+        // This machine's, where there is one.
+        if let Some(now) = MachineTicks::now() {
+            assert!(now.total >= now.steal);
+        }
+    }
 
     #[test]
     fn a_busy_thread_counts_its_own_cpu_and_the_process_counts_all() {
