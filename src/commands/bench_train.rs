@@ -77,30 +77,18 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
     let half = args.seconds / 2.0;
     // The share of the machine's CPU time the hypervisor took in each window, in order.
     let mut steal = Vec::new();
-    let mut window = |f: &mut dyn FnMut() -> anyhow::Result<Value>| -> anyhow::Result<Value> {
-        let before = MachineTicks::now();
-        let v = f()?;
-        steal.push(before.zip(MachineTicks::now()).map(|(a, b)| a.steal_share(&b)));
-        Ok(v)
-    };
-    let mut pure_runs = Vec::new();
-    let pure = |pure_runs: &mut Vec<PureRun>| -> anyhow::Result<Value> {
-        pure_runs.push(pure_env_run(&cfg, half)?);
-        Ok(Value::Null)
-    };
-    window(&mut || pure(&mut pure_runs))?;
-    let first = window(&mut || timed_run(&cfg, &run_dir.join("1"), half))?;
+    let pure_a = windowed(&mut steal, || pure_env_run(&cfg, half))?;
+    let first = windowed(&mut steal, || timed_run(&cfg, &run_dir.join("1"), half))?;
     let ppo_cfg = TrainConfig { algo: Algo::Ppo, ..cfg.clone() };
     let baseline = if cfg.algo == Algo::Ppo {
         None
     } else {
-        let b1 = window(&mut || timed_run(&ppo_cfg, &run_dir.join("ppo-1"), half))?;
-        let b2 = window(&mut || timed_run(&ppo_cfg, &run_dir.join("ppo-2"), half))?;
+        let b1 = windowed(&mut steal, || timed_run(&ppo_cfg, &run_dir.join("ppo-1"), half))?;
+        let b2 = windowed(&mut steal, || timed_run(&ppo_cfg, &run_dir.join("ppo-2"), half))?;
         Some([steps_per_s(&[&b1]), steps_per_s(&[&b2]), steps_per_s(&[&b1, &b2])])
     };
-    let second = window(&mut || timed_run(&cfg, &run_dir.join("2"), half))?;
-    window(&mut || pure(&mut pure_runs))?;
-    let (pure_a, pure_b) = (pure_runs[0], pure_runs[1]);
+    let second = windowed(&mut steal, || timed_run(&cfg, &run_dir.join("2"), half))?;
+    let pure_b = windowed(&mut steal, || pure_env_run(&cfg, half))?;
     let pure_both = pure_a.merged(&pure_b);
     let pure = pure_both.steps_per_s;
     let e2e = steps_per_s(&[&first, &second]);
@@ -142,6 +130,15 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Runs one measurement window and appends the share of the machine's CPU time stolen
+/// during it to `steal` (`None` where `/proc/stat` cannot be read).
+fn windowed<T>(steal: &mut Vec<Option<f64>>, f: impl FnOnce() -> anyhow::Result<T>) -> anyhow::Result<T> {
+    let before = MachineTicks::now();
+    let v = f()?;
+    steal.push(before.zip(MachineTicks::now()).map(|(a, b)| a.steal_share(&b)));
+    Ok(v)
+}
+
 /// Where the run's time went: the learner's wall time by phase, the actors' and the
 /// discriminator's own figures, and the CPU seconds of every role's thread against the
 /// process's (the rest: zenoh's threads, decoding in subscriber callbacks).
@@ -177,8 +174,9 @@ fn profile(summary: &Value) -> Value {
     })
 }
 
-/// One role's cost per env step: CPU µs (and the kernel's part of it), user-space instructions and cycles, their ratio, and
-/// how often the scheduler preempted it per 1,000 steps.
+/// One role's cost per env step: CPU µs (and the kernel's part of it), user-space
+/// instructions and cycles, their ratio, and how often the scheduler preempted it per 1,000
+/// steps.
 fn step_costs(cpu_s: f64, counts: &ThreadCounts, env_steps: f64) -> Value {
     let per = |x: Option<u64>| x.map(|x| x as f64 / env_steps.max(1.0));
     let ipc = match (counts.instructions, counts.cycles) {
@@ -308,7 +306,7 @@ fn timed_run(cfg: &TrainConfig, run_dir: &std::path::Path, seconds: f64) -> anyh
 }
 
 /// The pure-env loop of one window: its rate and what its threads spent.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy)]
 struct PureRun {
     steps_per_s: f64,
     env_steps: u64,
@@ -364,12 +362,12 @@ fn pure_env_run(cfg: &TrainConfig, seconds: f64) -> anyhow::Result<PureRun> {
             })
             .collect()
     });
+    let threads = results.into_iter().collect::<anyhow::Result<Vec<_>>>()?;
     let env_steps = steps.load(Ordering::Relaxed);
-    let mut run = PureRun { steps_per_s: env_steps as f64 / start.elapsed().as_secs_f64(), env_steps, ..PureRun::default() };
-    for (i, r) in results.into_iter().enumerate() {
-        let (cpu_s, counts) = r?;
-        run.cpu_s += cpu_s;
-        run.counts = if i == 0 { counts } else { run.counts.plus(&counts) };
-    }
-    Ok(run)
+    Ok(PureRun {
+        steps_per_s: env_steps as f64 / start.elapsed().as_secs_f64(),
+        env_steps,
+        cpu_s: threads.iter().map(|t| t.0).sum(),
+        counts: threads.iter().map(|t| t.1).reduce(|a, b| a.plus(&b)).unwrap_or_default(),
+    })
 }

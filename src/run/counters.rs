@@ -1,17 +1,19 @@
 //! What one thread did between two points, beyond its CPU seconds: user-space instructions
 //! and cycles from the CPU's hardware counters (Linux `perf_event_open`, counting mode, this
-//! thread only, so it costs nothing per event), and how often the scheduler switched it out
-//! and how its CPU time split between user space and the kernel (`getrusage(RUSAGE_THREAD)`). `trgail bench train` sets the actors' figures per env step
-//! against the pure-env loop's: the same instructions in more cycles is the machine (cores
+//! thread only, so it costs nothing per event), how often the scheduler switched it out and
+//! how its CPU time split between user space and the kernel (`getrusage(RUSAGE_THREAD)`).
+//! `trgail bench train` sets the actors' figures per env step against the pure-env loop's: the same instructions in more cycles is the machine (cores
 //! shared with the learner, caches refilled after a switch), more instructions is the code.
 //!
 //! Counters are optional: a VM without a virtual PMU, or `perf_event_paranoid` at 3, gives
 //! `None` (the JSON says `null`), never an error.
 
-use serde_json::{json, Value};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
 
 /// One thread's counts from [`ThreadCounters::start`] to now.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct ThreadCounts {
     /// Instructions retired in user space (`None`: no hardware counter here).
     pub instructions: Option<u64>,
@@ -30,14 +32,7 @@ pub struct ThreadCounts {
 impl ThreadCounts {
     /// The counts as a JSON object (`null` for a counter that is not there).
     pub fn to_json(&self) -> Value {
-        json!({
-            "instructions": self.instructions,
-            "cycles": self.cycles,
-            "involuntary_switches": self.involuntary_switches,
-            "voluntary_switches": self.voluntary_switches,
-            "user_s": self.user_s,
-            "system_s": self.system_s,
-        })
+        serde_json::to_value(self).unwrap_or(Value::Null)
     }
 
     /// The element-wise sum (a counter is `None` if it is missing from either side).
@@ -54,16 +49,9 @@ impl ThreadCounts {
     }
 
     /// The counts a role's summary carries (see [`ThreadCounts::to_json`]), read back;
-    /// missing fields count 0 switches and no counters.
+    /// missing fields count 0 switches and no counters, and so does anything unreadable.
     pub fn from_json(v: &Value) -> ThreadCounts {
-        ThreadCounts {
-            instructions: v["instructions"].as_u64(),
-            cycles: v["cycles"].as_u64(),
-            involuntary_switches: v["involuntary_switches"].as_u64().unwrap_or(0),
-            voluntary_switches: v["voluntary_switches"].as_u64().unwrap_or(0),
-            user_s: v["user_s"].as_f64().unwrap_or(0.0),
-            system_s: v["system_s"].as_f64().unwrap_or(0.0),
-        }
+        ThreadCounts::deserialize(v).unwrap_or_default()
     }
 }
 
@@ -229,6 +217,6 @@ mod tests {
         let s = a.plus(&b);
         assert_eq!(s, ThreadCounts { instructions: Some(12), cycles: None, involuntary_switches: 3, voluntary_switches: 3, user_s: 1.5, system_s: 0.75 });
         assert_eq!(ThreadCounts::from_json(&s.to_json()), s);
-        assert_eq!(ThreadCounts::from_json(&json!({})), ThreadCounts::default());
+        assert_eq!(ThreadCounts::from_json(&serde_json::json!({})), ThreadCounts::default());
     }
 }
