@@ -12,11 +12,16 @@
 //! - Thrower GAIL, 15 trajectories, 500k steps (this file's second test until 2026-12-20, now
 //!   covered by `trgail_vs_ppo`'s Striker runs): mean `d_mean` over the last 40 % of the run
 //!   0.46–0.49 with the defaults (2 seeds), 0.03–0.05 with the old ones.
-//! - Pusher GAIL, 5 trajectories, 800k steps: best policy 63.5 (seed 0), `d_mean` 0.48 over
+//! - Pusher GAIL, 5 trajectories, 800k steps (1.2M since 2026-12-21, below): best policy
+//!   63.5 (seed 0), `d_mean` 0.48 over
 //!   the second half (the old defaults: 54.4 with `d_mean` 0.24). On 2026-12-20 a clean-clone
 //!   CI run scored 29.4 (`d_mean` 0.44) and five runs beside it 64.6, 64.6, 65.4, 55.6, 58.0:
 //!   the bar is 20 (the zero and random policies score 0.0 over 100 episodes, so it still
-//!   needs learning) and the floor on D 0.3.
+//!   needs learning) and the floor on D 0.3. On 2026-12-21 the submitted CI scored 10.7
+//!   (`d_mean` 0.42): the training score takes off late and at a varying point — four runs
+//!   here first reached 20 at 434k, 463k, 684k and 696k steps (best 54.1–68.0 by 800k) — so
+//!   a run taking off after ~750k missed the bar. The budget is now 1.2M steps, ~1.7× the
+//!   latest take-off seen.
 
 mod common;
 
@@ -45,7 +50,7 @@ fn gail(task: &str, trajectories: usize, steps: u64) -> (f64, String) {
 
 #[test]
 fn gail_imitates_pusher_with_a_calibrated_discriminator() {
-    let (score, csv) = gail("pusher", 5, 800_000);
+    let (score, csv) = gail("pusher", 5, 1_200_000);
     let d = common::late_mean(&csv, "d_mean", 0.5);
     eprintln!("second half: d_mean {d:.3}");
     assert!(score >= 20.0, "GAIL did not imitate: best policy {score:.1} (bar 20)");
