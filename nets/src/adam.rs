@@ -25,6 +25,7 @@ use candle_core::backprop::GradStore;
 use candle_core::{Device, Tensor, Var};
 
 use crate::error::NetError;
+use crate::multiversion::multiversion;
 use crate::weights::F32Tensor;
 
 /// Adam β1.
@@ -306,23 +307,12 @@ fn sum_squares(g: &[f32]) -> f64 {
     s
 }
 
-/// One parameter's Adam step (see the module doc), compiled for AVX-512 or AVX2 where the
-/// CPU has them: lane-wise IEEE arithmetic (no fused operations), so the bits do not depend
-/// on the instruction set.
-fn update(x: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32], k: &StepConsts) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { update_avx512(x, m, v, g, k) };
-        }
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { update_avx2(x, m, v, g, k) };
-        }
-    }
-    update_base(x, m, v, g, k)
-}
+multiversion!(
+    /// One parameter's Adam step (see the module doc), compiled for AVX-512 or AVX2 where the
+    /// CPU has them: lane-wise IEEE arithmetic (no fused operations), so the bits do not depend
+    /// on the instruction set.
+    fn update(x: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32], k: &StepConsts) => update_base
+);
 
 #[inline(always)]
 fn update_base(x: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32], k: &StepConsts) {
@@ -344,24 +334,6 @@ fn flush_subnormal(x: f32) -> f32 {
     } else {
         x
     }
-}
-
-/// # Safety
-///
-/// The CPU must support AVX-512F.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn update_avx512(x: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32], k: &StepConsts) {
-    update_base(x, m, v, g, k)
-}
-
-/// # Safety
-///
-/// The CPU must support AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn update_avx2(x: &mut [f32], m: &mut [f32], v: &mut [f32], g: &[f32], k: &StepConsts) {
-    update_base(x, m, v, g, k)
 }
 
 #[cfg(test)]

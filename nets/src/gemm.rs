@@ -12,6 +12,8 @@
 //! computes the same bits on every run (the learner's bit-for-bit resume relies on that);
 //! different ISAs differ in rounding (fused or not), not in order.
 
+use crate::multiversion::multiversion;
+
 /// A read-only matrix view: element `(r, p)` is `data[r * row_stride + p * col_stride]`.
 #[derive(Debug, Clone, Copy)]
 pub struct Strided<'a> {
@@ -296,19 +298,13 @@ simd_kernels!(avx2, "avx2,fma", __m256, 8,
 /// If `ld` is not a multiple of 16 at least `out.len()`, or `m` is shorter than `rows × ld`.
 pub fn column_sums(m: &[f32], rows: usize, ld: usize, out: &mut [f32]) {
     assert!(ld.is_multiple_of(16) && ld >= out.len() && m.len() >= rows * ld, "column sums: {rows} rows of {ld} for {} columns do not fit", out.len());
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { column_sums_avx512(m, rows, ld, out) };
-        }
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { column_sums_avx2(m, rows, ld, out) };
-        }
-    }
-    column_sums_base(m, rows, ld, out)
+    column_sums_simd(m, rows, ld, out)
 }
+
+multiversion!(
+    /// [`column_sums`] past its checks.
+    fn column_sums_simd(m: &[f32], rows: usize, ld: usize, out: &mut [f32]) => column_sums_base
+);
 
 #[inline(always)]
 fn column_sums_base(m: &[f32], rows: usize, ld: usize, out: &mut [f32]) {
@@ -321,24 +317,6 @@ fn column_sums_base(m: &[f32], rows: usize, ld: usize, out: &mut [f32]) {
         }
         dst.copy_from_slice(&acc[..dst.len()]);
     }
-}
-
-/// # Safety
-///
-/// The CPU must support AVX-512F.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn column_sums_avx512(m: &[f32], rows: usize, ld: usize, out: &mut [f32]) {
-    column_sums_base(m, rows, ld, out)
-}
-
-/// # Safety
-///
-/// The CPU must support AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn column_sums_avx2(m: &[f32], rows: usize, ld: usize, out: &mut [f32]) {
-    column_sums_base(m, rows, ld, out)
 }
 
 /// Rounds `n` up to a whole number of the widest vectors (16 floats): the padded row length

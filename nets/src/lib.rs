@@ -61,6 +61,7 @@ mod inference;
 mod init;
 mod layers;
 mod linear;
+mod multiversion;
 mod normalize;
 mod policy;
 mod tanh;

@@ -12,6 +12,7 @@
 
 use candle_core::backend::BackendStorage;
 use candle_core::{CpuStorage, CustomOp1, CustomOp2, Layout, Shape, Tensor};
+use crate::multiversion::multiversion;
 
 /// Inputs beyond ±this saturate: the approximation is exactly ±1 (to f32) there.
 const CLAMP: f32 = 7.905_311;
@@ -54,23 +55,12 @@ pub fn tanh_in_place(xs: &mut [f32]) {
     }
 }
 
-/// [`tanh_f32`] of each element of `src` into `dst` (the shorter length), compiled for
-/// AVX-512 or AVX2 where the CPU has them (bit-identical: the function is lane-wise). Out of
-/// place on purpose: in place, the NaN pass-through becomes a masked store, ~3× slower.
-pub fn tanh_into(src: &[f32], dst: &mut [f32]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU supports AVX-512F (checked just above).
-            return unsafe { tanh_into_avx512(src, dst) };
-        }
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked just above).
-            return unsafe { tanh_into_avx2(src, dst) };
-        }
-    }
-    tanh_into_base(src, dst)
-}
+multiversion!(
+    /// [`tanh_f32`] of each element of `src` into `dst` (the shorter length), compiled for
+    /// AVX-512 or AVX2 where the CPU has them (bit-identical: the function is lane-wise). Out
+    /// of place on purpose: in place, the NaN pass-through becomes a masked store, ~3× slower.
+    pub fn tanh_into(src: &[f32], dst: &mut [f32]) => tanh_into_base
+);
 
 #[inline(always)]
 fn tanh_into_base(src: &[f32], dst: &mut [f32]) {
@@ -79,49 +69,18 @@ fn tanh_into_base(src: &[f32], dst: &mut [f32]) {
     }
 }
 
-/// # Safety
-///
-/// The CPU must support AVX-512F.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn tanh_into_avx512(src: &[f32], dst: &mut [f32]) {
-    tanh_into_base(src, dst)
-}
-
-/// # Safety
-///
-/// The CPU must support AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn tanh_into_avx2(src: &[f32], dst: &mut [f32]) {
-    tanh_into_base(src, dst)
-}
-
-/// tanh's backward in place: `g ← g · (1 − y²)` for each pair of `gs` and the saved outputs
-/// `ys`, compiled for AVX2 where the CPU has it.
-pub fn tanh_backward_in_place(gs: &mut [f32], ys: &[f32]) {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked just above).
-        return unsafe { tanh_backward_avx2(gs, ys) };
-    }
-    tanh_backward_base(gs, ys)
-}
+multiversion!(
+    /// tanh's backward in place: `g ← g · (1 − y²)` for each pair of `gs` and the saved
+    /// outputs `ys`, compiled for AVX-512 or AVX2 where the CPU has them (lane-wise: the same
+    /// bits on each).
+    pub fn tanh_backward_in_place(gs: &mut [f32], ys: &[f32]) => tanh_backward_base
+);
 
 #[inline(always)]
 fn tanh_backward_base(gs: &mut [f32], ys: &[f32]) {
     for (g, &y) in gs.iter_mut().zip(ys) {
         *g *= 1.0 - y * y;
     }
-}
-
-/// # Safety
-///
-/// The CPU must support AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn tanh_backward_avx2(gs: &mut [f32], ys: &[f32]) {
-    tanh_backward_base(gs, ys)
 }
 
 fn tanh_vec(xs: &[f32]) -> Vec<f32> {
