@@ -2,8 +2,9 @@
 //! and cycles from the CPU's hardware counters (Linux `perf_event_open`, counting mode, this
 //! thread only, so it costs nothing per event), how often the scheduler switched it out and
 //! how its CPU time split between user space and the kernel (`getrusage(RUSAGE_THREAD)`).
-//! `trgail bench train` sets the actors' figures per env step against the pure-env loop's: the same instructions in more cycles is the machine (cores
-//! shared with the learner, caches refilled after a switch), more instructions is the code.
+//! `trgail bench train` sets the actors' figures per env step against the pure-env loop's:
+//! the same instructions in more cycles is the machine (cores shared with the learner,
+//! caches refilled after a switch), more instructions is the code.
 //!
 //! Counters are optional: a VM without a virtual PMU, or `perf_event_paranoid` at 3, gives
 //! `None` (the JSON says `null`), never an error.
