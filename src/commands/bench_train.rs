@@ -4,8 +4,8 @@
 //! Measurements in the same run, each in two windows of `--seconds / 2` in A B B A order
 //! (pure env, end to end, [PPO, PPO, end to end,] pure env), so a drift in the machine's
 //! speed hits both sides of a ratio alike:
-//! - **end to end**: the embedded training (learner + actors, each with its
-//!   own zenoh session on loopback); `env_steps_per_s` counts the env steps the learner
+//! - **end to end**: the embedded training (learner + actors on one shared zenoh
+//!   session, delivery in-process); `env_steps_per_s` counts the env steps the learner
 //!   consumed from its first update to its last, over both windows (the start-up before the
 //!   first update, a fixed cost, is `windows.startup_s`);
 //! - **pure env**: the same actors (same envs, threads and policy inference

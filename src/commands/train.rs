@@ -13,7 +13,7 @@ use std::sync::Arc;
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 use trgail_actor::Credits;
 
-/// `trgail train`: every role in this process, each with its own zenoh session, peers on a
+/// `trgail train`: every role in this process on one shared zenoh session listening on a
 /// loopback port (no router).
 pub fn train(args: &TrainArgs) -> anyhow::Result<()> {
     let mut cfg = args.settings.resolve()?;

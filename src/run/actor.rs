@@ -81,27 +81,6 @@ impl ActorRole {
             learner_timeout: ctx.timeouts.learner,
         })
     }
-
-    /// Waits until this actor's session is linked to `peers` others (every session of an
-    /// embedded run), at most `timeout`; false if it is not. A fragment published before the
-    /// discriminator's or the recorder's session is linked never reaches them, and an actor
-    /// held by its credits sends no other until the learner publishes, which it does not
-    /// before a first discriminator snapshot.
-    pub fn await_links(&self, peers: usize, timeout: Duration) -> bool {
-        let start = std::time::Instant::now();
-        loop {
-            let linked = self.bus.linked_peers();
-            if linked >= peers {
-                tracing::debug!(actor = %self.id, linked, "linked to every session after {:?}", start.elapsed());
-                return true;
-            }
-            if start.elapsed() >= timeout {
-                tracing::warn!(actor = %self.id, "linked to {linked} of {peers} sessions after {timeout:?}: starting anyway");
-                return false;
-            }
-            std::thread::sleep(Duration::from_millis(5));
-        }
-    }
 }
 
 impl Role for ActorRole {

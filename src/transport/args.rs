@@ -3,6 +3,7 @@
 use anyhow::{bail, Context};
 use clap::Args;
 use std::path::PathBuf;
+use zenoh::Wait;
 
 /// zenoh connection settings (flattened into every role's command line).
 ///
@@ -41,6 +42,10 @@ pub struct ZenohArgs {
     /// learner, actor, discriminator, expert-stream, recorder or router].
     #[arg(long = "tls-identity", value_name = "NAME")]
     pub tls_identity: Option<String>,
+    /// A session already open in this process, used instead of opening one from the settings
+    /// above (see [`ZenohArgs::shared`]).
+    #[arg(skip)]
+    pub session: Option<zenoh::Session>,
 }
 
 impl ZenohArgs {
@@ -55,6 +60,42 @@ impl ZenohArgs {
             run: run.into(),
             tls: None,
             tls_identity: None,
+            session: None,
+        }
+    }
+
+    /// These settings with one session opened from them (as `identity`) for every role of
+    /// this process to share, as the embedded run's roles do: zenoh then delivers what they
+    /// send each other inside the process, with no TCP link, no batching thread and no
+    /// system call between them; other processes still reach the session on its endpoints.
+    /// Each role's [`Bus`](super::Bus) on the result uses that session (and leaves it open
+    /// when closed); the last one dropped closes it.
+    pub fn shared(mut self, identity: &str) -> anyhow::Result<ZenohArgs> {
+        self.session = Some(self.open_session(self.config(identity)?)?);
+        Ok(self)
+    }
+
+    /// Opens a zenoh session with `config` (made from these flags); the error says what to
+    /// check for them.
+    pub(super) fn open_session(&self, config: zenoh::Config) -> anyhow::Result<zenoh::Session> {
+        zenoh::open(config).wait().map_err(|e| anyhow::anyhow!("cannot open a zenoh session: {e}{}", self.open_hint()))
+    }
+
+    /// What to check when a session does not open with these flags.
+    fn open_hint(&self) -> String {
+        let tls_endpoint = self.connect.iter().any(|e| e.starts_with("tls/"));
+        if self.tls.is_some() {
+            "; with --tls: is the router up on that tls/ endpoint, signed by the same CA (the same \
+             `trgail certs` directory), and does its certificate name the host connected to (--san)?"
+                .into()
+        } else if tls_endpoint {
+            "; on a tls/ endpoint: does the --zenoh-config file give a client certificate and key that \
+             the router's CA signed (or pass --tls DIR)?"
+                .into()
+        } else if !self.connect.is_empty() {
+            "; if the router uses TLS, connect with tls/HOST:PORT and --tls DIR".into()
+        } else {
+            String::new()
         }
     }
 

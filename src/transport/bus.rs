@@ -78,27 +78,11 @@ fn samples<T>(replies: &FifoChannelHandler<Reply>, f: impl Fn(&zenoh::sample::Sa
     out
 }
 
-/// What to check when a session does not open, for the settings in `args`.
-fn open_hint(args: &ZenohArgs) -> String {
-    let tls_endpoint = args.connect.iter().any(|e| e.starts_with("tls/"));
-    if args.tls.is_some() {
-        "; with --tls: is the router up on that tls/ endpoint, signed by the same CA (the same \
-         `trgail certs` directory), and does its certificate name the host connected to (--san)?"
-            .into()
-    } else if tls_endpoint {
-        "; on a tls/ endpoint: does the --zenoh-config file give a client certificate and key that \
-         the router's CA signed (or pass --tls DIR)?"
-            .into()
-    } else if !args.connect.is_empty() {
-        "; if the router uses TLS, connect with tls/HOST:PORT and --tls DIR".into()
-    } else {
-        String::new()
-    }
-}
-
-/// One role's session.
+/// One role's session: its own, or one it shares with the other roles of its process.
 pub struct Bus {
     session: zenoh::Session,
+    /// Whether the session is this bus's own (closed by [`Bus::close`]) rather than shared.
+    owned: bool,
     keys: Keys,
     sender: String,
     seq: AtomicU64,
@@ -112,28 +96,31 @@ impl Bus {
     }
 
     /// As [`Bus::open`], presenting the certificate of `identity` (e.g. `actor` for `actor-3`).
+    /// With a shared session in `args` ([`ZenohArgs::shared`]) the bus uses that one.
     pub fn open_as(args: &ZenohArgs, identity: &str, sender: &str) -> anyhow::Result<Bus> {
-        Bus::with_config(args, args.config(identity)?, sender)
+        match &args.session {
+            Some(session) => Bus::on_session(args, session.clone(), false, sender),
+            None => Bus::with_config(args, args.config(identity)?, sender),
+        }
     }
 
     /// Opens a session with a zenoh configuration made from `args` and then changed (e.g. the
     /// router's access control); `args` gives the run id.
     pub fn with_config(args: &ZenohArgs, config: zenoh::Config, sender: &str) -> anyhow::Result<Bus> {
+        Bus::on_session(args, args.open_session(config)?, true, sender)
+    }
+
+    /// A bus on `session` for the run of `args`; `owned`: whether [`Bus::close`] closes it.
+    fn on_session(args: &ZenohArgs, session: zenoh::Session, owned: bool, sender: &str) -> anyhow::Result<Bus> {
         let keys = Keys::new(&args.run).with_context(|| format!("invalid --run {:?}", args.run))?;
         trgail_proto::validate_segment("sender", sender)?;
-        let session = zenoh::open(config).wait().map_err(|e| anyhow::anyhow!("cannot open a zenoh session: {e}{}", open_hint(args)))?;
         Ok(Bus {
             session,
+            owned,
             keys,
             sender: sender.to_string(),
             seq: AtomicU64::new(0),
         })
-    }
-
-    /// How many zenoh sessions this one is linked to directly now. Peers route nothing for
-    /// each other, so a peer reaches another only once gossip has linked them.
-    pub fn linked_peers(&self) -> usize {
-        self.session.info().peers_zid().wait().count()
     }
 
     /// The run's key builder.
@@ -339,10 +326,67 @@ impl Bus {
         }
     }
 
-    /// Closes the session, flushing what is queued.
+    /// Closes the session, flushing what is queued; a shared session is only let go of (it
+    /// closes when its last user drops it).
     pub fn close(self) {
+        if !self.owned {
+            return;
+        }
         if let Err(e) = self.session.close().wait() {
             tracing::debug!("closing zenoh session: {e}");
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use trgail_proto::EpisodeSummary;
+
+    fn episode(bus: &Bus, score: u32) -> EpisodeSummary {
+        EpisodeSummary {
+            header: bus.header(),
+            policy_version: 1,
+            env: 0,
+            score,
+            ret: 1.0,
+            task_return: score as f32,
+            length: 100,
+            success: score > 0,
+        }
+    }
+
+    /// Two roles on one shared session reach each other in-process: publications, liveliness
+    /// (a token and its end) and queries; one closing leaves the other's session open.
+    #[test]
+    fn roles_sharing_a_session_reach_each_other() {
+        let args = ZenohArgs::loopback("shared-test", None, None).shared("learner").unwrap();
+        let a = Bus::open(&args, "learner").unwrap();
+        let b = Bus::open_as(&args, "actor", "actor-0").unwrap();
+        let (_watch, alive) = b.watch_alive("learner").unwrap();
+        let token = a.alive_token("learner").unwrap();
+        assert_eq!(alive.recv_timeout(Duration::from_secs(5)).unwrap(), ("learner".to_string(), true));
+
+        let key = a.keys().episodes("actor-0").unwrap();
+        let (_sub, rx) = a.subscribe::<EpisodeSummary>(&key).unwrap();
+        let publisher = b.publisher(&key).unwrap();
+        let sent = episode(&b, 42);
+        b.put(&publisher, &sent).unwrap();
+        match rx.recv_timeout(Duration::from_secs(5)).unwrap() {
+            Incoming::Message(m) => assert_eq!(m, sent),
+            Incoming::Rejected { error, .. } => panic!("refused: {error}"),
+        }
+
+        let latest = LatestPublisher::new(&a, &a.keys().policy()).unwrap();
+        let served = episode(&a, 7);
+        latest.put(&a, &served).unwrap();
+        let fetched = b.fetch_latest::<EpisodeSummary>(&a.keys().policy(), Duration::from_secs(2));
+        assert_eq!(fetched.unwrap().unwrap(), served);
+
+        drop(token);
+        assert_eq!(alive.recv_timeout(Duration::from_secs(5)).unwrap(), ("learner".to_string(), false));
+        drop((latest, _sub));
+        a.close();
+        b.put(&publisher, &episode(&b, 1)).expect("the shared session outlives one role's close");
     }
 }
