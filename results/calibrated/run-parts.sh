@@ -40,5 +40,6 @@ case $part in
   27|all) run_5m --trajectories 5,10,1 --algos trgail --seed-list 3,4 ;;&
   28|all) run --tasks pusher,striker --trajectories 1,5,10,15 --algos trgail:paper-weighting --seeds 3 ;;&
   29|all) run --tasks pusher,striker --trajectories 1,5,10,15 --algos trgail:adaptive --seeds 3 ;;&
+  30|all) run_5m --trajectories 10,5,1 --algos gail --seeds 3 ;;&
   *) ;;
 esac
