@@ -14,14 +14,13 @@
 //!   0.46–0.49 with the defaults (2 seeds), 0.03–0.05 with the old ones.
 //! - Pusher GAIL, 5 trajectories, 800k steps (1.2M since 2026-12-21, below): best policy
 //!   63.5 (seed 0), `d_mean` 0.48 over the second half (the old defaults: 54.4 with `d_mean`
-//!   0.24). On 2026-12-20 a clean-clone
-//!   CI run scored 29.4 (`d_mean` 0.44) and five runs beside it 64.6, 64.6, 65.4, 55.6, 58.0:
-//!   the bar is 20 (the zero and random policies score 0.0 over 100 episodes, so it still
-//!   needs learning) and the floor on D 0.3. On 2026-12-21 the submitted CI scored 10.7
-//!   (`d_mean` 0.42): the training score takes off late and at a varying point — four runs
-//!   here first reached 20 at 434k, 463k, 684k and 696k steps (best 54.1–68.0 by 800k) — so
-//!   a run taking off after ~750k missed the bar. The budget is now 1.2M steps, ~1.7× the
-//!   latest take-off seen.
+//!   0.24). On 2026-12-20 a clean-clone CI run scored 29.4 (`d_mean` 0.44) and five runs
+//!   beside it 64.6, 64.6, 65.4, 55.6, 58.0: the bar is 20 (the zero and random policies
+//!   score 0.0 over 100 episodes, so it still needs learning) and the floor on D 0.3. On
+//!   2026-12-21 the submitted CI scored 10.7 (`d_mean` 0.42): the training score takes off
+//!   late and at a varying point — four runs here first reached 20 at 434k, 463k, 684k and
+//!   696k steps (best 54.1–68.0 by 800k) — so a run taking off after ~750k missed the bar.
+//!   The budget is now 1.2M steps, ~1.7× the latest take-off seen.
 
 mod common;
 
