@@ -78,6 +78,39 @@ fn successes_only_discards_failed_episodes() {
 }
 
 #[test]
+fn std_scale_quiets_the_sampled_actions() {
+    // Same seed: every episode's first observation and the expert's noise draw are the same,
+    // so at step 0 a scaled sample sits at `mean + F · (sample − mean)`.
+    let dir = common::temp_dir("stdscale");
+    let first_actions = |flags: &[&str], name: &str| {
+        let path = dir.join(name);
+        let out = record("thrower", "thrower", "2", flags, &path);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let demos = trgail::demos::read(&path).unwrap();
+        demos.iter().map(|d| (d.obs[..23].to_vec(), d.action[..7].to_vec())).collect::<Vec<_>>()
+    };
+    let mean = first_actions(&[], "mean.mcap");
+    let full = first_actions(&["--stochastic"], "full.mcap");
+    let quiet = first_actions(&["--stochastic", "--std-scale", "0.25"], "quiet.mcap");
+    for ((m, f), q) in mean.iter().zip(&full).zip(&quiet) {
+        assert_eq!((&m.0, &f.0), (&q.0, &q.0), "same first observation");
+        for j in 0..7 {
+            let want = m.1[j] + 0.25 * (f.1[j] - m.1[j]);
+            assert!((q.1[j] - want).abs() < 1e-5, "joint {j}: {} against {want}", q.1[j]);
+        }
+        assert_ne!(f.1, m.1, "--stochastic samples");
+    }
+    for (flags, needle) in [
+        (&["--stochastic", "--std-scale", "0"][..], "std scale 0"),
+        (&["--std-scale", "0.5"][..], "--stochastic"),
+    ] {
+        let out = record("thrower", "thrower", "1", flags, &dir.join("bad.mcap"));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(needle) && !err.contains("panicked"), "{err}");
+    }
+}
+
+#[test]
 fn bad_policy_and_demo_files_give_clear_errors() {
     let dir = common::temp_dir("badfiles");
     let junk = dir.join("junk.safetensors");

@@ -75,6 +75,12 @@ pub enum NetError {
         /// The norm.
         norm: f64,
     },
+    /// A policy's action noise was to be scaled by a factor that is not finite and positive.
+    #[error("std scale {factor} is not a finite number above 0")]
+    StdScale {
+        /// The factor given.
+        factor: f32,
+    },
     /// A discriminator snapshot failed validation (dimensions, normalizer, action range).
     #[error("invalid discriminator snapshot: {0}")]
     DiscSnapshot(#[source] ValidationError),

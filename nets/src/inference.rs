@@ -179,6 +179,21 @@ impl InferencePolicy {
         })
     }
 
+    /// The same policy with its action noise multiplied by `factor`: std ← factor · std (the
+    /// mean is untouched), and the log-densities [`Self::act`] reports are the scaled
+    /// Gaussian's. `trgail expert record --std-scale` samples a quieter expert this way.
+    /// Fails with [`NetError::StdScale`] unless `factor` is finite and above 0.
+    pub fn with_std_scaled(mut self, factor: f32) -> Result<Self, NetError> {
+        if !(factor.is_finite() && factor > 0.0) {
+            return Err(NetError::StdScale { factor });
+        }
+        for s in &mut self.std {
+            *s *= factor;
+        }
+        self.logp_at_mean -= self.std.len() as f32 * factor.ln();
+        Ok(self)
+    }
+
     /// The snapshot's policy version.
     pub fn version(&self) -> u64 {
         self.version
@@ -318,6 +333,38 @@ fn check_len(what: &'static str, got: usize, expected: usize) -> Result<(), NetE
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    #[test]
+    fn scaling_the_std_scales_the_noise_and_keeps_the_mean() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(9);
+        let spec = NetSpec::new(23, 7);
+        let weights = crate::random_policy_weights(&spec, &mut rng);
+        let p = InferencePolicy::from_parts(1, &spec, &weights, &ObsNormState::new(23, 10.0)).unwrap();
+        let obs: Vec<f32> = (0..3 * 23).map(|_| rng.random_range(-3.0..3.0)).collect();
+        let act = |p: &InferencePolicy, det: bool| {
+            let (mut a, mut l) = (vec![0.0; 21], vec![0.0; 3]);
+            p.act(&obs, det, &mut rand::rngs::StdRng::seed_from_u64(5), &mut a, &mut l).unwrap();
+            (a, l)
+        };
+        let (mean, _) = act(&p, true);
+        let (wide, logp_wide) = act(&p, false);
+        let q = p.clone().with_std_scaled(0.25).unwrap();
+        let (mean_q, _) = act(&q, true);
+        let (narrow, logp_narrow) = act(&q, false);
+        assert_eq!(mean, mean_q, "the mean action does not move");
+        for i in 0..21 {
+            // The same ε, a quarter of the noise.
+            let want = 0.25 * (wide[i] - mean[i]);
+            assert!((narrow[i] - mean[i] - want).abs() < 1e-5, "{i}: {} vs {want}", narrow[i] - mean[i]);
+        }
+        // Same ε: log π rises by act · ln 4 (the density of a 4× narrower Gaussian).
+        for (w, n) in logp_wide.iter().zip(&logp_narrow) {
+            assert!((n - w - 7.0 * 4f32.ln()).abs() < 1e-4, "{w} → {n}");
+        }
+        for bad in [0.0, -1.0, f32::NAN, f32::INFINITY] {
+            assert!(matches!(p.clone().with_std_scaled(bad), Err(NetError::StdScale { .. })), "{bad}");
+        }
+    }
 
     #[test]
     fn every_code_path_computes_the_same_bits() {

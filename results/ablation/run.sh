@@ -38,6 +38,8 @@ variants=(
   "demo-starts-100|--demo-starts 1"
   "demo-starts-50|--demo-starts 0.5"
   "successes|--demos data/demos/{task}-sampled-successes.mcap"
+  "quiet50|--demos data/demos/{task}-sampled-std0.5.mcap"
+  "quiet25|--demos data/demos/{task}-sampled-std0.25.mcap"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"

@@ -305,6 +305,10 @@ pub struct ExpertRecordArgs {
     /// of taking its mean action: demonstrations whose action noise matches a sampling agent's.
     #[arg(long)]
     pub stochastic: bool,
+    /// With --stochastic: multiply the expert's action std by this factor (its mean action
+    /// unchanged), e.g. 0.5 for demonstrations half as noisy as the policy file's own noise.
+    #[arg(long, value_name = "F", default_value_t = 1.0, requires = "stochastic")]
+    pub std_scale: f32,
     /// Keep only episodes that achieve the task at least once (score > 0), drawing more
     /// until --episodes are kept (at most 20 × --episodes episodes): a demonstration set
     /// without failed attempts, as the paper's (its Thrower demonstrations score 87 in every

@@ -19,7 +19,7 @@ struct Track {
 }
 
 /// Records `--episodes` trajectories (the expert's mean action, or sampled actions with
-/// `--stochastic`; with `--successes-only` only episodes that achieve the task) and writes
+/// `--stochastic`, their noise scaled by `--std-scale`; with `--successes-only` only episodes that achieve the task) and writes
 /// them to `--out`.
 pub fn record(args: &ExpertRecordArgs) -> anyhow::Result<()> {
     let tm = load_task(&args.task)?;
@@ -29,7 +29,8 @@ pub fn record(args: &ExpertRecordArgs) -> anyhow::Result<()> {
         .get("eval")
         .and_then(|e| serde_json::from_str::<serde_json::Value>(e).ok())
         .and_then(|e| e["mean_score"].as_f64());
-    let mut policy = SnapshotPolicy::new(InferencePolicy::from_snapshot(&snap)?, !args.stochastic, args.seed);
+    let expert = InferencePolicy::from_snapshot(&snap)?.with_std_scaled(args.std_scale)?;
+    let mut policy = SnapshotPolicy::new(expert, !args.stochastic, args.seed);
     let n = args.episodes.clamp(1, 16);
     let mut venv = VecEnv::new(tm.clone(), n, 2.min(n), args.seed)?;
     let mut obs = venv.reset()?.to_vec();
@@ -99,6 +100,7 @@ pub fn record(args: &ExpertRecordArgs) -> anyhow::Result<()> {
             "mean_score": mean,
             "expert_score": expert_score,
             "stochastic": args.stochastic,
+            "std_scale": args.std_scale,
             "successes_only": args.successes_only,
             "discarded": discarded,
             "scores": batches.iter().map(|b| b.episode_scores[0]).collect::<Vec<_>>(),
