@@ -41,5 +41,6 @@ case $part in
   28|all) run --tasks pusher,striker --trajectories 1,5,10,15 --algos trgail:paper-weighting --seeds 3 ;;&
   29|all) run --tasks pusher,striker --trajectories 1,5,10,15 --algos trgail:adaptive --seeds 3 ;;&
   30|all) run_5m --trajectories 10,5,1 --algos gail --seeds 3 ;;&
+  31|all) run_5m --trajectories 15,10,5,1 --algos bc+ppo --seeds 3 ;;&
   *) ;;
 esac
