@@ -181,7 +181,8 @@ impl InferencePolicy {
 
     /// The same policy with its action noise multiplied by `factor`: std ← factor · std (the
     /// mean is untouched), and the log-densities [`Self::act`] reports are the scaled
-    /// Gaussian's. `trgail expert record --std-scale` samples a quieter expert this way.
+    /// Gaussian's (the candle network of [`Self::net`] keeps the file's std). `trgail
+    /// expert record --std-scale` samples a quieter expert this way.
     /// Fails with [`NetError::StdScale`] unless `factor` is finite and above 0.
     pub fn with_std_scaled(mut self, factor: f32) -> Result<Self, NetError> {
         if !(factor.is_finite() && factor > 0.0) {
