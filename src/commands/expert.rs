@@ -19,8 +19,8 @@ struct Track {
 }
 
 /// Records `--episodes` trajectories (the expert's mean action, or sampled actions with
-/// `--stochastic`, their noise scaled by `--std-scale`; with `--successes-only` only episodes that achieve the task) and writes
-/// them to `--out`.
+/// `--stochastic`, their noise scaled by `--std-scale`; with `--successes-only` only
+/// episodes that achieve the task) and writes them to `--out`.
 pub fn record(args: &ExpertRecordArgs) -> anyhow::Result<()> {
     let tm = load_task(&args.task)?;
     let (snap, extra) = load_policy_with_meta(&args.policy)?;
