@@ -42,5 +42,10 @@ case $part in
   29|all) run --tasks pusher,striker --trajectories 1,5,10,15 --algos trgail:adaptive --seeds 3 ;;&
   30|all) run_5m --trajectories 10,5,1 --algos gail --seeds 3 ;;&
   31|all) run_5m --trajectories 15,10,5,1 --algos bc+ppo --seeds 3 ;;&
+  # The five seeds for Thrower's RL rows, then the rows beyond the paper's columns.
+  32|all) run_5m --trajectories 15,10,5,1 --algos gail --seed-list 3,4 ;;&
+  33|all) run_5m --trajectories 15,10,5,1 --algos bc+ppo --seed-list 3,4 ;;&
+  34|all) run_5m --trajectories 15 --algos ppo --seeds 5 ;;&
+  35|all) run --tasks thrower --trajectories 1,5,10 --algos trgail:paper-weighting,trgail:adaptive --seeds 3 ;;&
   *) ;;
 esac
