@@ -40,6 +40,11 @@ variants=(
   "successes|--demos data/demos/{task}-sampled-successes.mcap"
   "quiet50|--demos data/demos/{task}-sampled-std0.5.mcap"
   "quiet25|--demos data/demos/{task}-sampled-std0.25.mcap"
+  # The discriminator regime of the paper authors' public code (akinose/trgail on machina): no
+  # gradient penalty or entropy bonus, 300 D steps of 32 rows per 50,000 env steps (25 of 32
+  # per 4,096-step update here), a policy entropy bonus of 0.001 and, for the GAIL case, its
+  # reward -log(1 - D) (the code's TRGAIL uses log D).
+  "paper-d|--grad-penalty 0 --disc-entropy 0 --disc-batch 32 --disc-steps-per-update 25 --psi neg-log-1m-d --ent-coef 0.001"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"
