@@ -45,6 +45,8 @@ variants=(
   # per 4,096-step update here), a policy entropy bonus of 0.001 and, for the GAIL case, its
   # reward -log(1 - D) (the code's TRGAIL uses log D).
   "paper-d|--grad-penalty 0 --disc-entropy 0 --disc-batch 32 --disc-steps-per-update 25 --psi neg-log-1m-d --ent-coef 0.001"
+  # The default with 4x the D steps per PPO update (D keeps closer pace with the policy).
+  "d32steps|--disc-steps-per-update 32"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"
