@@ -47,6 +47,8 @@ variants=(
   "paper-d|--grad-penalty 0 --disc-entropy 0 --disc-batch 32 --disc-steps-per-update 25 --psi neg-log-1m-d --ent-coef 0.001"
   # The default with 4x the D steps per PPO update (D keeps closer pace with the policy).
   "d32steps|--disc-steps-per-update 32"
+  # The default with D's agent rows drawn from the last 8,192 (two updates) instead of 50,000.
+  "replay8k|--disc-agent-replay 8192"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"
