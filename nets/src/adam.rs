@@ -45,7 +45,8 @@ struct Param {
     m: Vec<f32>,
     /// Second moment.
     v: Vec<f32>,
-    /// This step's (clipped) gradient.
+    /// The gradient of an [`Adam::step`] (from candle's `GradStore`); [`Adam::step_host`]
+    /// reads its caller's slices instead.
     grad: Vec<f32>,
 }
 
@@ -123,7 +124,7 @@ impl Adam {
                 None => p.grad.iter_mut().for_each(|g| *g = 0.0),
             }
         }
-        let norm = self.apply(lr, max_grad_norm)?;
+        let norm = self.apply(None, lr, max_grad_norm)?;
         self.write_vars()?;
         Ok(norm)
     }
@@ -135,13 +136,12 @@ impl Adam {
         if grads.len() != self.params.len() {
             return Err(NetError::Length { what: "gradient list", got: grads.len(), expected: self.params.len() });
         }
-        for (p, g) in self.params.iter_mut().zip(grads) {
-            if g.len() != p.grad.len() {
-                return Err(NetError::Length { what: "parameter gradient", got: g.len(), expected: p.grad.len() });
+        for (p, g) in self.params.iter().zip(grads) {
+            if g.len() != p.value.len() {
+                return Err(NetError::Length { what: "parameter gradient", got: g.len(), expected: p.value.len() });
             }
-            p.grad.copy_from_slice(g);
         }
-        self.apply(lr, max_grad_norm)
+        self.apply(Some(grads), lr, max_grad_norm)
     }
 
     /// The position of the parameter named `name`, if it is one of these.
@@ -189,9 +189,11 @@ impl Adam {
         Ok(())
     }
 
-    /// Clips the gradients in `p.grad` and takes the Adam step on the host copy.
-    fn apply(&mut self, lr: f64, max_grad_norm: f64) -> Result<f64, NetError> {
-        let sq: f64 = self.params.iter().map(|p| sum_squares(&p.grad)).sum();
+    /// Clips the gradients — `grads[i]` for parameter `i` (lengths checked), or each
+    /// parameter's `grad` without them — and takes the Adam step on the host copy. Read in
+    /// place: a step copies no gradient.
+    fn apply(&mut self, grads: Option<&[Vec<f32>]>, lr: f64, max_grad_norm: f64) -> Result<f64, NetError> {
+        let sq: f64 = self.params.iter().enumerate().map(|(i, p)| sum_squares(grads.map_or(&p.grad, |g| &g[i]))).sum();
         let norm = sq.sqrt();
         if !norm.is_finite() {
             return Err(NetError::NonFiniteGradNorm { norm });
@@ -206,8 +208,9 @@ impl Adam {
             b2: BETA2 as f32,
             eps: self.eps as f32,
         };
-        for p in &mut self.params {
-            update(&mut p.value, &mut p.m, &mut p.v, &p.grad, &k);
+        for (i, p) in self.params.iter_mut().enumerate() {
+            let g = grads.map_or(p.grad.as_slice(), |g| g[i].as_slice());
+            update(&mut p.value, &mut p.m, &mut p.v, g, &k);
         }
         Ok(norm)
     }
@@ -289,9 +292,15 @@ struct StepConsts {
     eps: f32,
 }
 
-/// Σ g² in f64 with 8 partial sums (combined pairwise, then the tail in order), so the loop
-/// vectorizes: a fixed order, the same bits on every CPU.
-fn sum_squares(g: &[f32]) -> f64 {
+multiversion!(
+    /// Σ g² in f64 with 8 partial sums (combined pairwise, then the tail in order), so the
+    /// loop vectorizes — compiled for AVX-512 or AVX2 where the CPU has them: a fixed order,
+    /// the same bits on every CPU.
+    fn sum_squares(g: &[f32]) -> f64 => sum_squares_base
+);
+
+#[inline(always)]
+fn sum_squares_base(g: &[f32]) -> f64 {
     let mut acc = [0.0f64; 8];
     let chunks = g.chunks_exact(8);
     let tail = chunks.remainder();
@@ -353,6 +362,7 @@ mod tests {
         assert_eq!((x1, m1, v1), (x2, m2, v2));
         let plain: f64 = g.iter().map(|&x| f64::from(x) * f64::from(x)).sum();
         assert!((sum_squares(&g) - plain).abs() < 1e-12 * plain);
+        assert_eq!(sum_squares(&g).to_bits(), sum_squares_base(&g).to_bits());
     }
 
     #[test]

@@ -133,10 +133,20 @@ pub fn gemm_on(isa: Isa, a: Strided, b: RowMajor, n: usize, c: &mut [f32], ldc: 
     // is only taken when the CPU has it (`Isa::available`).
     let done = unsafe {
         match isa {
+            // 16-lane panels, then an 8-lane one for a remainder of 8 or more (AVX-512F
+            // CPUs have AVX2 and FMA; the check keeps the claim honest): the same fused
+            // multiply-adds in the same order, so the same bits as 16-lane panels there.
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx512 if isa.supported() => avx512::columns(&job),
+            Isa::Avx512 if isa.supported() => {
+                let done = avx512::columns(&job, 0);
+                if Isa::Avx2.supported() {
+                    avx2::columns(&job, done)
+                } else {
+                    done
+                }
+            }
             #[cfg(target_arch = "x86_64")]
-            Isa::Avx2 if isa.supported() => avx2::columns(&job),
+            Isa::Avx2 if isa.supported() => avx2::columns(&job, 0),
             _ => 0,
         }
     };
@@ -255,15 +265,15 @@ macro_rules! simd_kernels {
                 }
             }
 
-            /// The product's columns in whole vectors, widest panels first; returns how many
-            /// columns it computed (the rest is the caller's).
+            /// The product's columns from `from` on in whole vectors, widest panels first;
+            /// returns where it stopped (the columns from there are the caller's).
             ///
             /// # Safety
             ///
             /// The CPU has the feature; the job's extents were checked.
             #[target_feature(enable = $feature)]
-            pub(super) unsafe fn columns(j: &Job) -> usize {
-                let mut c0 = 0;
+            pub(super) unsafe fn columns(j: &Job, from: usize) -> usize {
+                let mut c0 = from;
                 $(
                     while c0 + $nv * LANES <= j.n {
                         panel::<{ $nv }, { $mr }>(j, c0);
@@ -323,6 +333,14 @@ fn column_sums_base(m: &[f32], rows: usize, ld: usize, out: &mut [f32]) {
 /// that lets [`gemm`] run every column in SIMD.
 pub fn padded(n: usize) -> usize {
     n.div_ceil(16) * 16
+}
+
+/// Rounds `n` up to a whole number of 8-float vectors: the columns to ask of [`gemm`] when
+/// only the first `n` are wanted and the rows are [`padded`]. Every one of them runs in SIMD
+/// (a remainder of 8 in one 8-lane panel, also on AVX-512), and a 7- or 1-wide output (the
+/// policy's and the value's heads) costs half of a 16-wide one.
+pub fn vector_cols(n: usize) -> usize {
+    n.div_ceil(8) * 8
 }
 
 /// Lays `rows` out in `dst` `stride` apart (each row at the start of its slot, the rest of
@@ -450,8 +468,29 @@ mod tests {
         }
     }
 
+    /// A product of 8 or 24 columns (an 8-lane panel after the 16-lane ones on AVX-512) has
+    /// the bits of the same columns computed as part of a wider, 16-aligned product.
+    #[test]
+    fn eight_lane_remainders_give_the_bits_of_whole_panels() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(9);
+        let mut r = |n: usize| -> Vec<f32> { (0..n).map(|_| rng.random_range(-1.0..1.0)).collect() };
+        let (m, k, ld) = (37, 64, 32);
+        let (a, b, bias) = (r(m * k), r(k * ld), r(ld));
+        for isa in Isa::available() {
+            for n in [8, 24] {
+                let run = |cols: usize| {
+                    let mut c = vec![f32::NAN; m * ld];
+                    gemm_on(isa, Strided::rows(&a, m, k, k), RowMajor { data: &b, stride: ld }, cols, &mut c, ld, Some(&bias));
+                    c.chunks_exact(ld).flat_map(|row| row[..n].iter().map(|x| x.to_bits()).collect::<Vec<_>>()).collect::<Vec<_>>()
+                };
+                assert_eq!(run(n), run(ld), "{isa:?} n = {n}");
+            }
+        }
+    }
+
     #[test]
     fn padding_rounds_up_to_sixteen() {
+        assert_eq!((vector_cols(1), vector_cols(7), vector_cols(23), vector_cols(64)), (8, 8, 24, 64));
         assert_eq!((padded(1), padded(16), padded(23), padded(64)), (16, 16, 32, 64));
         let mut dst = vec![9.0; 7];
         pad_rows([&[1.0f32, 2.0][..], &[3.0][..]], 3, &mut dst);

@@ -17,7 +17,7 @@
 //!
 //! [`Mlp`]: crate::Mlp
 
-use crate::gemm::{column_sums, gemm, padded, zeroed, RowMajor, Strided};
+use crate::gemm::{column_sums, gemm, padded, vector_cols, zeroed, RowMajor, Strided};
 use crate::transpose::transpose_into;
 use crate::tanh::{tanh_backward_in_place, tanh_into};
 
@@ -136,7 +136,8 @@ impl HostMlp {
                 gemm(a, wt, ld, z, ld, bias);
                 tanh_into(z, out);
             } else {
-                gemm(a, wt, ld, out, ld, bias);
+                // The head's columns past the 8-float vector of its outputs stay as zeroed.
+                gemm(a, wt, vector_cols(output), out, ld, bias);
             }
         }
         self.outs.last().map_or(&[], |o| o.as_slice())
@@ -178,7 +179,7 @@ impl HostMlp {
                 gemm(dz_t, h_rows, input, dw, input, None);
             } else {
                 self.dw.resize(output * ld_in, 0.0);
-                gemm(dz_t, h_rows, ld_in, &mut self.dw, ld_in, None);
+                gemm(dz_t, h_rows, vector_cols(input), &mut self.dw, ld_in, None);
                 for (dst, src) in dw.chunks_exact_mut(input.max(1)).zip(self.dw.chunks_exact(ld_in)) {
                     dst.copy_from_slice(&src[..input]);
                 }

@@ -49,6 +49,9 @@ variants=(
   "d32steps|--disc-steps-per-update 32"
   # The default with D's agent rows drawn from the last 8,192 (two updates) instead of 50,000.
   "replay8k|--disc-agent-replay 8192"
+  # The default with the policy's log σ starting at -1 (σ ≈ 0.37) instead of 0, as the paper
+  # authors' code: under GAIL the policy's σ stays near 0.8-1 for 5M steps on Thrower.
+  "logstd-1|--init-log-std -1"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"

@@ -167,6 +167,8 @@ pub struct AlgoArgs {
     pub lr: Option<f64>,
     #[arg(long, help = h("PPO entropy coefficient.", "ppo.ent_coef"))]
     pub ent_coef: Option<f64>,
+    #[arg(long, allow_hyphen_values = true, help = h("The policy's initial log σ per action dimension (-1: σ ≈ 0.37, as the TRGAIL authors' code).", "ppo.init_log_std"))]
+    pub init_log_std: Option<f64>,
 }
 
 impl AlgoArgs {
@@ -185,6 +187,7 @@ impl AlgoArgs {
         set(&mut c.eval_episodes, &self.eval_episodes);
         set(&mut c.ppo.learning_rate, &self.lr);
         set(&mut c.ppo.ent_coef, &self.ent_coef);
+        set(&mut c.ppo.init_log_std, &self.init_log_std);
     }
 }
 

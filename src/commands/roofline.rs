@@ -7,7 +7,7 @@
 use candle_core::{Device, Tensor};
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
-use trgail_nets::gemm::{gemm, padded, RowMajor, Strided};
+use trgail_nets::gemm::{gemm, padded, vector_cols, RowMajor, Strided};
 use trgail_proto::NetSpec;
 
 /// The `(inputs, outputs)` of every linear layer of the policy and the value network.
@@ -77,7 +77,8 @@ pub fn gemm_gflops(spec: &NetSpec, rows: usize, seconds: f64) -> candle_core::Re
 
 /// GFLOP/s of [`trgail_nets::gemm`] doing the same products as [`gemm_gflops`] in the
 /// learner's layouts (forward `X · Wᵀ` with `Wᵀ` stored and padded to whole vectors, `∂Y · W`,
-/// `∂Yᵀ · X`), looped for about `seconds`; FLOPs counted as there, without the padding.
+/// `∂Yᵀ · X`; each computing the columns the learner computes, [`vector_cols`]), looped for
+/// about `seconds`; FLOPs counted as there, without the padding.
 pub fn host_gemm_gflops(spec: &NetSpec, rows: usize, seconds: f64) -> f64 {
     let mut rng = rand::rngs::StdRng::seed_from_u64(1);
     let mut r = |n: usize| -> Vec<f32> { (0..n).map(|_| rng.random_range(-1.0..1.0)).collect() };
@@ -98,11 +99,11 @@ pub fn host_gemm_gflops(spec: &NetSpec, rows: usize, seconds: f64) -> f64 {
     while rounds == 0 || start.elapsed().as_secs_f64() < seconds {
         for (i, o, first, x, wt, w, dy) in &ops {
             let (pi, po) = (padded(*i), padded(*o));
-            gemm(Strided::rows(x, rows, *i, pi), RowMajor { data: wt, stride: po }, po, &mut out, po, None);
+            gemm(Strided::rows(x, rows, *i, pi), RowMajor { data: wt, stride: po }, vector_cols(*o), &mut out, po, None);
             if !first {
                 gemm(Strided::rows(dy, rows, *o, po), RowMajor { data: w, stride: *i }, *i, &mut out, pi, None);
             }
-            gemm(Strided::transposed(dy, *o, rows, po), RowMajor { data: x, stride: pi }, pi, &mut dw, pi, None);
+            gemm(Strided::transposed(dy, *o, rows, po), RowMajor { data: x, stride: pi }, vector_cols(*i), &mut dw, pi, None);
             std::hint::black_box((&out, &dw));
         }
         rounds += 1;
