@@ -45,9 +45,6 @@ struct Param {
     m: Vec<f32>,
     /// Second moment.
     v: Vec<f32>,
-    /// The gradient of an [`Adam::step`] (from candle's `GradStore`); [`Adam::step_host`]
-    /// reads its caller's slices instead.
-    grad: Vec<f32>,
 }
 
 /// Adam with global gradient-norm clipping over a fixed set of named variables.
@@ -87,7 +84,6 @@ impl Adam {
                 value,
                 m: vec![0.0; n],
                 v: vec![0.0; n],
-                grad: vec![0.0; n],
             });
         }
         params.sort_by(|a, b| a.name.cmp(&b.name));
@@ -113,18 +109,18 @@ impl Adam {
         lr: f64,
         max_grad_norm: f64,
     ) -> Result<f64, NetError> {
-        for p in &mut self.params {
-            match grads.get(p.var.as_tensor()) {
-                Some(g) => {
-                    p.grad = g
-                        .flatten_all()
-                        .and_then(|t| t.to_vec1::<f32>())
-                        .map_err(NetError::candle("reading a gradient"))?;
-                }
-                None => p.grad.iter_mut().for_each(|g| *g = 0.0),
-            }
-        }
-        let norm = self.apply(None, lr, max_grad_norm)?;
+        let host: Vec<Vec<f32>> = self
+            .params
+            .iter()
+            .map(|p| match grads.get(p.var.as_tensor()) {
+                Some(g) => g
+                    .flatten_all()
+                    .and_then(|t| t.to_vec1::<f32>())
+                    .map_err(NetError::candle("reading a gradient")),
+                None => Ok(vec![0.0; p.value.len()]),
+            })
+            .collect::<Result<_, _>>()?;
+        let norm = self.apply(&host, lr, max_grad_norm)?;
         self.write_vars()?;
         Ok(norm)
     }
@@ -141,7 +137,7 @@ impl Adam {
                 return Err(NetError::Length { what: "parameter gradient", got: g.len(), expected: p.value.len() });
             }
         }
-        self.apply(Some(grads), lr, max_grad_norm)
+        self.apply(grads, lr, max_grad_norm)
     }
 
     /// The position of the parameter named `name`, if it is one of these.
@@ -189,11 +185,10 @@ impl Adam {
         Ok(())
     }
 
-    /// Clips the gradients — `grads[i]` for parameter `i` (lengths checked), or each
-    /// parameter's `grad` without them — and takes the Adam step on the host copy. Read in
-    /// place: a step copies no gradient.
-    fn apply(&mut self, grads: Option<&[Vec<f32>]>, lr: f64, max_grad_norm: f64) -> Result<f64, NetError> {
-        let sq: f64 = self.params.iter().enumerate().map(|(i, p)| sum_squares(grads.map_or(&p.grad, |g| &g[i]))).sum();
+    /// Clips the gradients `grads[i]` of parameter `i` (one per parameter, as long as it)
+    /// and takes the Adam step on the host copy, reading them in place.
+    fn apply(&mut self, grads: &[Vec<f32>], lr: f64, max_grad_norm: f64) -> Result<f64, NetError> {
+        let sq: f64 = grads.iter().map(|g| sum_squares(g)).sum();
         let norm = sq.sqrt();
         if !norm.is_finite() {
             return Err(NetError::NonFiniteGradNorm { norm });
@@ -208,8 +203,7 @@ impl Adam {
             b2: BETA2 as f32,
             eps: self.eps as f32,
         };
-        for (i, p) in self.params.iter_mut().enumerate() {
-            let g = grads.map_or(p.grad.as_slice(), |g| g[i].as_slice());
+        for (p, g) in self.params.iter_mut().zip(grads) {
             update(&mut p.value, &mut p.m, &mut p.v, g, &k);
         }
         Ok(norm)
