@@ -354,8 +354,24 @@ pub fn pad_rows<'a>(rows: impl IntoIterator<Item = &'a [f32]>, stride: usize, ds
     dst.clear();
     for row in rows {
         assert!(row.len() <= stride, "pad_rows: a row of {} is wider than the stride {stride}", row.len());
-        dst.extend_from_slice(row);
-        dst.resize(dst.len() + stride - row.len(), 0.0);
+        let start = dst.len();
+        dst.resize(start + stride, 0.0);
+        copy_short(row, &mut dst[start..start + row.len()]);
+    }
+}
+
+/// `dst ← src` (the shorter length) in 8-float moves inline: for the rows of 1–64 floats a
+/// minibatch is gathered from, a call into libc's `memcpy` (and its size dispatch) costs more
+/// than the copy — as `extend_from_slice` in [`pad_rows`], it was ~4 % of a PPO update.
+#[inline(always)]
+pub fn copy_short(src: &[f32], dst: &mut [f32]) {
+    let (d8, d_rest) = dst.as_chunks_mut::<8>();
+    let (s8, s_rest) = src.as_chunks::<8>();
+    for (d, s) in d8.iter_mut().zip(s8) {
+        *d = *s;
+    }
+    for (d, s) in d_rest.iter_mut().zip(s_rest) {
+        *d = *s;
     }
 }
 
@@ -495,5 +511,19 @@ mod tests {
         let mut dst = vec![9.0; 7];
         pad_rows([&[1.0f32, 2.0][..], &[3.0][..]], 3, &mut dst);
         assert_eq!(dst, [1.0, 2.0, 0.0, 3.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn rows_of_every_width_keep_every_value_and_zero_the_rest() {
+        // Widths across the 8-float moves and their remainders, each row padded to 48.
+        let data: Vec<f32> = (0..41 * 41).map(|i| i as f32 + 0.5).collect();
+        let rows: Vec<&[f32]> = (0..=40).map(|w| &data[w * 41..w * 41 + w]).collect();
+        let mut dst = vec![f32::NAN; 3];
+        pad_rows(rows.iter().copied(), 48, &mut dst);
+        assert_eq!(dst.len(), 41 * 48);
+        for (w, slot) in dst.chunks_exact(48).enumerate() {
+            assert_eq!(&slot[..w], rows[w], "width {w}");
+            assert!(slot[w..].iter().all(|&x| x == 0.0), "width {w}: the padding is not zero");
+        }
     }
 }

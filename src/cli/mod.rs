@@ -345,13 +345,17 @@ pub struct BenchTrainArgs {
     #[arg(long, default_value = "ppo", value_parser = |s: &str| s.parse::<crate::config::Algo>())]
     pub algo: crate::config::Algo,
     /// Seconds of training (and again of the no-learning baseline, and of the PPO baseline),
-    /// each in two windows of half of it, in A B B A order against drift.
+    /// each split into --windows windows interleaved A B, B A, A B, … against drift.
     #[arg(long, default_value_t = 20.0, value_parser = parse_seconds)]
     pub seconds: f64,
+    /// Windows per side (at least 2): more, shorter windows average out a shared VM's
+    /// speed swings (each end-to-end window also pays ~0.3 s of start-up, not counted).
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(2..=64))]
+    pub windows: u32,
     /// The actors' shape, as in `train`.
     #[command(flatten)]
     pub actor: settings::ActorSettings,
-    /// Run directory for the training part (the windows in `1`, `2`, `ppo-1`, `ppo-2`)
+    /// Run directory for the training part (the windows in `1`, `2`, …, `ppo-1`, `ppo-2`, …)
     /// [default: a temporary directory].
     #[arg(long)]
     pub run_dir: Option<PathBuf>,

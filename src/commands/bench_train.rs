@@ -1,13 +1,14 @@
 //! `trgail bench train`: training end to end over zenoh against its own no-learning limit
 //! and, for an imitation algorithm, against PPO.
 //!
-//! Measurements in the same run, each in two windows of `--seconds / 2` in A B B A order
-//! (pure env, end to end, [PPO, PPO, end to end,] pure env), so a drift in the machine's
-//! speed hits both sides of a ratio alike:
+//! Measurements in the same run, each in `--windows` windows of `--seconds / windows`,
+//! interleaved with the order reversed every round (pure env, end to end[, PPO] | [PPO,] end
+//! to end, pure env | …), so a drift or swing in the machine's speed hits every side of a
+//! ratio alike:
 //! - **end to end**: the embedded training (learner + actors on one shared zenoh
 //!   session, delivery in-process); `env_steps_per_s` counts the env steps the learner
-//!   consumed from its first update to its last, over both windows (the start-up before the
-//!   first update, a fixed cost, is `windows.startup_s`);
+//!   consumed from its first update to its last, over all its windows (the start-up before
+//!   the first update, a fixed cost, is `windows.startup_s`);
 //! - **pure env**: the same actors (same envs, threads and policy inference
 //!   with the initial snapshot), stepping with no learning and no transport;
 //! - with `--algo trgail|gail|bc+ppo`: the same end-to-end run with `--algo ppo` as the
@@ -20,7 +21,7 @@
 //! publishing / waiting seconds, the discriminator's training and publishing, and every
 //! role's CPU seconds against the process's. `roofline` sets the update's GFLOP/s against
 //! bare loops of the same matrix products (candle's matmul and the learner's own kernels),
-//! measured first in the same run. `windows.steal_share` is the share of the machine's CPU
+//! measured last in the same run. `windows.steal_share` is the share of the machine's CPU
 //! time the hypervisor took in each window, in the order they ran (a shared VM's noise,
 //! named). `per_env_step` puts every role's CPU µs, instructions and
 //! cycles per env step (hardware counters where the machine has them) beside the pure loop's,
@@ -65,42 +66,55 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
             tmp.clone()
         }
     };
-    // The roofline first, in a process with nothing else running yet.
+    // Interleaved windows, the order reversed every round (A B, B A, A B, …): a drift of
+    // the machine's speed hits every side alike, and more, shorter windows average out the
+    // swings of a shared VM (two threads' rate here moves ±20 % within seconds).
+    let rounds = args.windows.max(2) as usize;
+    let window_s = args.seconds / rounds as f64;
+    let ppo_cfg = TrainConfig { algo: Algo::Ppo, ..cfg.clone() };
+    let with_baseline = cfg.algo != Algo::Ppo;
+    // The share of the machine's CPU time the hypervisor took in each window, in order.
+    let mut steal = Vec::new();
+    let (mut pures, mut trains, mut ppos) = (Vec::new(), Vec::new(), Vec::new());
+    for round in 0..rounds {
+        let mut sides = vec![Side::Pure, Side::Train];
+        if with_baseline {
+            sides.push(Side::Ppo);
+        }
+        if round % 2 == 1 {
+            sides.reverse();
+        }
+        let n = round + 1;
+        for side in sides {
+            match side {
+                Side::Pure => pures.push(windowed(&mut steal, || pure_env_run(&cfg, window_s))?),
+                Side::Train => trains.push(windowed(&mut steal, || timed_run(&cfg, &run_dir.join(n.to_string()), window_s))?),
+                Side::Ppo => ppos.push(windowed(&mut steal, || timed_run(&ppo_cfg, &run_dir.join(format!("ppo-{n}")), window_s))?),
+            }
+        }
+    }
+    // The roofline last, once every window's threads have stopped.
     let spec = NetSpec { obs_dim: OBS_DIM as u32, act_dim: ACT_DIM as u32, hidden: cfg.ppo.hidden.clone(), ..NetSpec::default() };
     let rows = cfg.samples_per_update().div_ceil(cfg.ppo.num_minibatches.max(1));
     let gemm = Gemm {
         candle: super::roofline::gemm_gflops(&spec, rows, 2.0)?,
         host: super::roofline::host_gemm_gflops(&spec, rows, 2.0),
     };
-    // A B B A: two windows of half the time each, so a linear drift of the machine's speed
-    // (this VM's drifts ±15% within minutes) hits both sides alike.
-    let half = args.seconds / 2.0;
-    // The share of the machine's CPU time the hypervisor took in each window, in order.
-    let mut steal = Vec::new();
-    let pure_a = windowed(&mut steal, || pure_env_run(&cfg, half))?;
-    let first = windowed(&mut steal, || timed_run(&cfg, &run_dir.join("1"), half))?;
-    let ppo_cfg = TrainConfig { algo: Algo::Ppo, ..cfg.clone() };
-    let baseline = if cfg.algo == Algo::Ppo {
-        None
-    } else {
-        let b1 = windowed(&mut steal, || timed_run(&ppo_cfg, &run_dir.join("ppo-1"), half))?;
-        let b2 = windowed(&mut steal, || timed_run(&ppo_cfg, &run_dir.join("ppo-2"), half))?;
-        Some([steps_per_s(&[&b1]), steps_per_s(&[&b2]), steps_per_s(&[&b1, &b2])])
-    };
-    let second = windowed(&mut steal, || timed_run(&cfg, &run_dir.join("2"), half))?;
-    let pure_b = windowed(&mut steal, || pure_env_run(&cfg, half))?;
-    let pure_both = pure_a.merged(&pure_b);
-    let pure = pure_both.steps_per_s;
-    let e2e = steps_per_s(&[&first, &second]);
+    let pure_all = pures.iter().skip(1).fold(pures[0], |a, b| a.merged(b));
+    let pure = pure_all.steps_per_s;
+    let all = |runs: &[Value]| steps_per_s(&runs.iter().collect::<Vec<_>>());
+    let e2e = all(&trains);
     let windows = json!({
-        "pure_env_steps_per_s": [pure_a.steps_per_s, pure_b.steps_per_s],
-        "env_steps_per_s": [steps_per_s(&[&first]), steps_per_s(&[&second])],
-        "startup_s": [first["startup_s"].clone(), second["startup_s"].clone()],
-        "ppo_env_steps_per_s": baseline.map(|b| [b[0], b[1]]),
+        "seconds_each": window_s,
+        "pure_env_steps_per_s": pures.iter().map(|p| p.steps_per_s).collect::<Vec<_>>(),
+        "env_steps_per_s": trains.iter().map(|t| steps_per_s(&[t])).collect::<Vec<_>>(),
+        "startup_s": trains.iter().map(|t| t["startup_s"].clone()).collect::<Vec<_>>(),
+        "ppo_env_steps_per_s": with_baseline.then(|| ppos.iter().map(|t| steps_per_s(&[t])).collect::<Vec<_>>()),
         "steal_share": steal,
     });
-    let baseline = baseline.map(|b| b[2]);
-    let summary = first;
+    let baseline = with_baseline.then(|| all(&ppos));
+    let sum_u64 = |k: &str| trains.iter().map(|t| t[k].as_u64().unwrap_or(0)).sum::<u64>();
+    let summary = &trains[0];
     let mut v = json!({
         "task": args.task.name(),
         "algo": cfg.algo.name(),
@@ -112,12 +126,13 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
         "env_steps_per_s": e2e,
         "pure_env_steps_per_s": pure,
         "ratio": e2e / pure,
-        "env_steps": summary["env_steps"].as_u64().unwrap_or(0) + second["env_steps"].as_u64().unwrap_or(0),
-        "updates": summary["updates"].as_u64().unwrap_or(0) + second["updates"].as_u64().unwrap_or(0),
+        "windows_per_side": rounds,
+        "env_steps": sum_u64("env_steps"),
+        "updates": sum_u64("updates"),
         "windows": windows,
-        "profile": profile(&summary),
+        "profile": profile(summary),
         "roofline": roofline(&summary["profile"], &spec, rows, &gemm),
-        "per_env_step": per_env_step(&summary, &pure_both, super::roofline::update_flops_per_sample_epoch(&spec), gemm.candle.max(gemm.host)),
+        "per_env_step": per_env_step(summary, &pure_all, super::roofline::update_flops_per_sample_epoch(&spec), gemm.candle.max(gemm.host)),
     });
     if let Some(ppo) = baseline {
         v["ppo_env_steps_per_s"] = json!(ppo);
@@ -305,6 +320,17 @@ fn timed_run(cfg: &TrainConfig, run_dir: &std::path::Path, seconds: f64) -> anyh
     Ok(summary)
 }
 
+/// The sides of the comparison, one window each per round.
+#[derive(Debug, Clone, Copy)]
+enum Side {
+    /// The envs and inference alone.
+    Pure,
+    /// The run under test, end to end.
+    Train,
+    /// The PPO baseline of an imitation algorithm.
+    Ppo,
+}
+
 /// The pure-env loop of one window: its rate and what its threads spent.
 #[derive(Debug, Clone, Copy)]
 struct PureRun {
@@ -315,10 +341,12 @@ struct PureRun {
 }
 
 impl PureRun {
-    /// Both windows together (the rate is the mean of theirs, as the ratio uses it).
+    /// Windows together: their steps and CPU summed, the rate their steps over their
+    /// seconds (each window's seconds recovered from its own rate).
     fn merged(&self, other: &PureRun) -> PureRun {
+        let secs = |p: &PureRun| p.env_steps as f64 / p.steps_per_s.max(1e-9);
         PureRun {
-            steps_per_s: (self.steps_per_s + other.steps_per_s) / 2.0,
+            steps_per_s: (self.env_steps + other.env_steps) as f64 / (secs(self) + secs(other)).max(1e-9),
             env_steps: self.env_steps + other.env_steps,
             cpu_s: self.cpu_s + other.cpu_s,
             counts: self.counts.plus(&other.counts),
