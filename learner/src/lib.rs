@@ -40,6 +40,7 @@
 mod batch;
 mod bc;
 mod checkpoint;
+mod clock;
 mod config;
 mod error;
 mod gae;
@@ -53,6 +54,7 @@ mod service;
 
 pub use batch::{explained_variance, minibatch_ranges};
 pub use bc::{Bc, BcConfig, BcMetrics};
+pub use clock::{process_cpu_s, thread_cpu_s};
 pub use checkpoint::{CHECKPOINT_FORMAT, META_FILE, OPTIMIZER_FILE, POLICY_FILE, VALUE_FILE};
 pub use config::PpoConfig;
 pub use error::LearnerError;

@@ -29,6 +29,7 @@ use trgail_nets::{varmap_to_bytes, Adam, NetError, ObsNormalizer, PolicyNet, Val
 use trgail_proto::NetSpec;
 use trgail_proto::{Header, PolicySnapshot, RolloutFragment};
 
+use crate::clock::{thread_cpu_s, Lap};
 use crate::batch::{check_fragments, gather_rows, minibatch_ranges, permutation, Batch, BatchPrep};
 use crate::config::PpoConfig;
 use crate::error::LearnerError;
@@ -61,11 +62,17 @@ pub struct UpdateMetrics {
     pub epochs: usize,
     /// Wall time of the update.
     pub update_seconds: f64,
+    /// The learner thread's CPU seconds in the update.
+    pub update_cpu_seconds: f64,
     /// Where that time went.
     pub times: UpdateTimes,
+    /// The learner thread's CPU seconds in the same phases (the wall times less the time
+    /// the scheduler gave its core to another thread).
+    pub cpu_times: UpdateTimes,
 }
 
-/// Where one update's wall time went, in seconds (one thread: the learner's).
+/// Where one update's time went, in seconds by phase (one thread: the learner's; wall or
+/// CPU seconds, as the field holding it says).
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct UpdateTimes {
     /// The observation normalizer, the values of the batch, GAE and the batch's tensors.
@@ -230,7 +237,8 @@ impl Ppo {
         rewards: &[Vec<f32>],
         progress: f64,
     ) -> Result<UpdateMetrics, LearnerError> {
-        let start = Instant::now();
+        let (start, start_cpu) = (Instant::now(), thread_cpu_s());
+        let mut clock = Lap::start();
         let n = check_fragments(fragments, rewards, &self.spec)?;
         let mut obs_norm = self.obs_norm.clone();
         for f in fragments {
@@ -245,15 +253,17 @@ impl Ppo {
             obs_norm: &obs_norm,
         };
         let batch = prep.build(fragments, rewards, n, &mut scaler)?;
-        let prep_s = start.elapsed().as_secs_f64();
+        let (prep_s, prep_cpu_s) = clock.lap();
         let lr = self.cfg.learning_rate_at(progress);
         let mut metrics = self.optimize(&batch, lr)?;
         metrics.times.prep_s = prep_s;
+        metrics.cpu_times.prep_s = prep_cpu_s;
         metrics.explained_variance = batch.explained_variance;
         self.obs_norm = obs_norm;
         self.reward_scaler = scaler;
         self.version += 1;
         metrics.update_seconds = start.elapsed().as_secs_f64();
+        metrics.update_cpu_seconds = thread_cpu_s() - start_cpu;
         Ok(metrics)
     }
 
@@ -262,7 +272,7 @@ impl Ppo {
     fn optimize(&mut self, b: &Batch, lr: f64) -> Result<UpdateMetrics, LearnerError> {
         let totals = self.epochs(b, lr);
         self.adam.write_vars()?;
-        let EpochTotals { sums, steps, epochs, times } = totals?;
+        let EpochTotals { sums, steps, epochs, times, cpu_times } = totals?;
         let mean = |s: f64| s / steps.max(1) as f64;
         Ok(UpdateMetrics {
             policy_loss: mean(sums[0]),
@@ -276,7 +286,9 @@ impl Ppo {
             samples: b.advantages.len(),
             epochs,
             update_seconds: 0.0,
+            update_cpu_seconds: 0.0,
             times,
+            cpu_times,
         })
     }
 
@@ -290,15 +302,9 @@ impl Ppo {
         let mut rng = ChaCha8Rng::seed_from_u64(self.cfg.seed);
         rng.set_stream(self.version);
         let mut tot = EpochTotals::default();
-        let lap = |t: &mut Instant| {
-            let now = Instant::now();
-            let s = now.duration_since(*t).as_secs_f64();
-            *t = now;
-            s
-        };
         let ad = self.spec.act_dim as usize;
         for epoch in 0..self.cfg.update_epochs {
-            let mut t = Instant::now();
+            let mut t = Lap::start();
             let perm = permutation(n, &mut rng);
             let mut adv = gather_rows(&b.advantages, 1, &perm);
             if self.cfg.norm_adv {
@@ -309,7 +315,7 @@ impl Ppo {
             let (act, logp) = (gather_rows(&b.actions, ad, &perm), gather_rows(&b.logp, 1, &perm));
             let (values, returns) = (gather_rows(&b.values, 1, &perm), gather_rows(&b.returns, 1, &perm));
             let mut epoch_kl = 0.0f64;
-            tot.times.shuffle_s += lap(&mut t);
+            tot.add(&mut t, |p| &mut p.shuffle_s);
             for (mb, r) in ranges.iter().enumerate() {
                 // Both networks' forward pass on the host, then the Gaussian and the loss with
                 // their gradients, then both backward passes.
@@ -322,7 +328,7 @@ impl Ppo {
                     returns: &returns[r.clone()],
                 };
                 let parts = nets.loss(&self.adam, &targets, &coefs);
-                tot.times.forward_s += lap(&mut t);
+                tot.add(&mut t, |p| &mut p.forward_s);
                 let nonfinite = |what| LearnerError::NonFinite {
                     what,
                     epoch,
@@ -332,14 +338,14 @@ impl Ppo {
                     return Err(nonfinite("loss"));
                 }
                 let grads = nets.loss_backward(&self.adam, &targets, &parts, coefs.ent_coef);
-                tot.times.backward_s += lap(&mut t);
+                tot.add(&mut t, |p| &mut p.backward_s);
                 let norm = match self.adam.step_host(grads, lr, self.cfg.max_grad_norm) {
                     Err(NetError::NonFiniteGradNorm { .. }) => {
                         return Err(nonfinite("gradient norm"))
                     }
                     other => other?,
                 };
-                tot.times.optimizer_s += lap(&mut t);
+                tot.add(&mut t, |p| &mut p.optimizer_s);
                 for (s, x) in tot.sums.iter_mut().zip([
                     parts.pg,
                     parts.v,
@@ -371,6 +377,16 @@ struct EpochTotals {
     steps: usize,
     epochs: usize,
     times: UpdateTimes,
+    cpu_times: UpdateTimes,
+}
+
+impl EpochTotals {
+    /// Adds the wall and CPU seconds of the lap `t` ends to the phase `field` picks.
+    fn add(&mut self, t: &mut Lap, field: impl Fn(&mut UpdateTimes) -> &mut f64) {
+        let (wall, cpu) = t.lap();
+        *field(&mut self.times) += wall;
+        *field(&mut self.cpu_times) += cpu;
+    }
 }
 
 #[cfg(test)]

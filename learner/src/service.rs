@@ -160,8 +160,12 @@ pub struct LearnerProfile {
     pub reward_s: f64,
     /// PPO updates, in all.
     pub update_s: f64,
-    /// The updates' time by phase.
+    /// The updates' wall time by phase.
     pub update: UpdateTimes,
+    /// The learner thread's CPU seconds in the updates.
+    pub update_cpu_s: f64,
+    /// Those CPU seconds by phase.
+    pub update_cpu: UpdateTimes,
     /// Samples × epochs the updates went through (their throughput's numerator).
     pub sample_epochs: u64,
     /// Publishing snapshots (serializing the policy and sending it).
@@ -505,6 +509,8 @@ impl LearnerService {
         let ppo = self.ppo.update(batch, &rewards, progress)?;
         st.profile.update_s += ppo.update_seconds;
         st.profile.update.add(&ppo.times);
+        st.profile.update_cpu_s += ppo.update_cpu_seconds;
+        st.profile.update_cpu.add(&ppo.cpu_times);
         st.profile.sample_epochs += (ppo.samples * ppo.epochs) as u64;
         Ok(self.report(Some(ppo), None, stats, lag, st))
     }

@@ -27,7 +27,7 @@ fn learner() -> Ppo {
 
 /// Equal but for the timings.
 fn same(a: &UpdateMetrics, b: &UpdateMetrics) -> bool {
-    let untimed = |m: &UpdateMetrics| UpdateMetrics { update_seconds: 0.0, times: Default::default(), ..m.clone() };
+    let untimed = |m: &UpdateMetrics| UpdateMetrics { update_seconds: 0.0, update_cpu_seconds: 0.0, times: Default::default(), cpu_times: Default::default(), ..m.clone() };
     untimed(a) == untimed(b)
 }
 

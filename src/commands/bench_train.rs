@@ -223,12 +223,23 @@ fn per_env_step(summary: &Value, pure: &PureRun, flops_per_sample_epoch: f64, ro
     let us = |cpu: f64| cpu / steps.max(1.0) * 1e6;
     let pure_us = pure.cpu_s / (pure.env_steps as f64).max(1.0) * 1e6;
     let (a, l, r) = (us(actor_cpu), us(learner_cpu), us(rest_cpu));
-    let sample_epochs = summary["profile"]["sample_epochs"].as_f64().unwrap_or(0.0);
+    let profile = &summary["profile"];
+    let sample_epochs = profile["sample_epochs"].as_f64().unwrap_or(0.0);
     let roofline_us = sample_epochs * flops_per_sample_epoch / (roofline_gflops * 1e9).max(1e-9) / steps.max(1.0) * 1e6;
+    // The learner's CPU µs per step by phase of its updates, and outside them (waiting,
+    // scoring with D, publishing, reporting).
+    let mut phases = serde_json::Map::new();
+    if let Some(p) = profile["update_cpu"].as_object() {
+        for (k, v) in p {
+            phases.insert(k.trim_end_matches("_s").into(), json!(us(v.as_f64().unwrap_or(f64::NAN))));
+        }
+    }
+    phases.insert("outside_updates".into(), json!(us(learner_cpu - profile["update_cpu_s"].as_f64().unwrap_or(f64::NAN))));
     json!({
         "pure": step_costs(pure.cpu_s, &pure.counts, pure.env_steps as f64),
         "actors": step_costs(actor_cpu, &actor_counts, steps),
         "learner": step_costs(learner_cpu, &ThreadCounts::from_json(&summary["counters"]), steps),
+        "learner_cpu_us_by_phase": phases,
         "rest_cpu_us": r,
         "learner_at_roofline_us": roofline_us,
         "ratio_model": pure_us / (a + l + r),
@@ -249,23 +260,29 @@ struct Gemm {
 /// is the roofline.
 fn roofline(learner: &Value, spec: &NetSpec, rows: usize, gemm: &Gemm) -> Value {
     let f = |k: &str| learner[k].as_f64().unwrap_or(0.0);
-    let t = &learner["update"];
-    let fb = t["forward_s"].as_f64().unwrap_or(0.0) + t["backward_s"].as_f64().unwrap_or(0.0);
+    let fb = |t: &Value| t["forward_s"].as_f64().unwrap_or(0.0) + t["backward_s"].as_f64().unwrap_or(0.0);
     let sample_epochs = f("sample_epochs");
     let flops = sample_epochs * super::roofline::update_flops_per_sample_epoch(spec);
-    let update_gflops = flops / f("update_s").max(1e-9) / 1e9;
+    let peak = gemm.candle.max(gemm.host).max(1e-9);
+    // The learner thread's CPU seconds: the GEMM loops run alone on a core, while the
+    // update's wall time also holds the time the actors had the core.
+    let (cpu, wall) = (f("update_cpu_s"), f("update_s"));
+    let update_gflops = flops / cpu.max(1e-9) / 1e9;
+    let fb_gflops = flops / fb(&learner["update_cpu"]).max(1e-9) / 1e9;
     json!({
         "minibatch_rows": rows,
         "flops_per_sample_epoch": super::roofline::update_flops_per_sample_epoch(spec),
-        "sample_epochs_per_update_s": sample_epochs / f("update_s").max(1e-9),
+        "sample_epochs_per_update_cpu_s": sample_epochs / cpu.max(1e-9),
         "update_gflops": update_gflops,
-        "forward_backward_gflops": flops / fb.max(1e-9) / 1e9,
+        "update_gflops_wall": flops / wall.max(1e-9) / 1e9,
+        "forward_backward_gflops": fb_gflops,
+        "forward_backward_gflops_wall": flops / fb(&learner["update"]).max(1e-9) / 1e9,
         "gemm_gflops": gemm.candle,
         "host_gemm_gflops": gemm.host,
         "host_gemm_isa": trgail_nets::gemm::Isa::detect().name(),
-        "roofline_gflops": gemm.candle.max(gemm.host),
-        "update_fraction_of_gemm": update_gflops / gemm.candle.max(gemm.host).max(1e-9),
-        "forward_backward_fraction_of_gemm": flops / fb.max(1e-9) / 1e9 / gemm.candle.max(gemm.host).max(1e-9),
+        "roofline_gflops": peak,
+        "update_fraction_of_gemm": update_gflops / peak,
+        "forward_backward_fraction_of_gemm": fb_gflops / peak,
     })
 }
 

@@ -2,15 +2,7 @@
 //! of a run burned, beside its wall time, in summary.json and `trgail bench train`; and the
 //! machine's stolen CPU time (`/proc/stat`), which a benchmark on a shared VM must report.
 
-/// CPU seconds the calling thread has used so far (NaN if the clock is unavailable).
-pub fn thread_cpu_s() -> f64 {
-    clock_s(libc::CLOCK_THREAD_CPUTIME_ID)
-}
-
-/// CPU seconds every thread of this process has used so far (NaN if unavailable).
-pub fn process_cpu_s() -> f64 {
-    clock_s(libc::CLOCK_PROCESS_CPUTIME_ID)
-}
+pub use trgail_learner::{process_cpu_s, thread_cpu_s};
 
 /// The whole machine's CPU time by state since boot, from the `cpu` line of `/proc/stat`
 /// (clock ticks; `None` where it cannot be read).
@@ -44,16 +36,6 @@ impl MachineTicks {
         }
         later.steal.saturating_sub(self.steal) as f64 / total as f64
     }
-}
-
-fn clock_s(id: libc::clockid_t) -> f64 {
-    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
-    // SAFETY: `ts` is a valid, writable timespec for the duration of the call.
-    let rc = unsafe { libc::clock_gettime(id, &mut ts) };
-    if rc != 0 {
-        return f64::NAN;
-    }
-    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
 }
 
 /// A thread's CPU clock and [counters](super::counters) from one point on: what a role's

@@ -1,0 +1,68 @@
+//! The Linux CPU clocks a learner's profile (and a run's summary) reports beside wall time:
+//! on a machine whose cores the actors share, a phase's wall seconds include the time the
+//! scheduler gave the core to another thread; its CPU seconds do not.
+
+use std::time::Instant;
+
+/// CPU seconds the calling thread has used so far (NaN if the clock is unavailable).
+pub fn thread_cpu_s() -> f64 {
+    clock_s(libc::CLOCK_THREAD_CPUTIME_ID)
+}
+
+/// CPU seconds every thread of this process has used so far (NaN if unavailable).
+pub fn process_cpu_s() -> f64 {
+    clock_s(libc::CLOCK_PROCESS_CPUTIME_ID)
+}
+
+fn clock_s(id: libc::clockid_t) -> f64 {
+    let mut ts = libc::timespec { tv_sec: 0, tv_nsec: 0 };
+    // SAFETY: `ts` is a valid, writable timespec for the duration of the call.
+    let rc = unsafe { libc::clock_gettime(id, &mut ts) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
+}
+
+/// A stopwatch on both clocks of the calling thread: each [`Lap::lap`] gives the wall and the
+/// CPU seconds since the previous one (or the start).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Lap {
+    wall: Instant,
+    cpu: f64,
+}
+
+impl Lap {
+    /// Starts both clocks now.
+    pub(crate) fn start() -> Lap {
+        Lap { wall: Instant::now(), cpu: thread_cpu_s() }
+    }
+
+    /// `(wall, cpu)` seconds since the last lap, and a new lap from now.
+    pub(crate) fn lap(&mut self) -> (f64, f64) {
+        let (wall, cpu) = (Instant::now(), thread_cpu_s());
+        let d = (wall.duration_since(self.wall).as_secs_f64(), cpu - self.cpu);
+        (self.wall, self.cpu) = (wall, cpu);
+        d
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_busy_lap_counts_cpu_and_a_sleeping_one_only_wall() {
+        let mut lap = Lap::start();
+        let t = Instant::now();
+        let mut x = 0u64;
+        while t.elapsed().as_millis() < 30 {
+            x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+        }
+        let (wall, cpu) = lap.lap();
+        assert!(wall >= 0.03 && cpu > 0.01 && cpu <= wall + 0.005, "busy: wall {wall}, cpu {cpu}");
+        std::thread::sleep(std::time::Duration::from_millis(30));
+        let (wall, cpu) = lap.lap();
+        assert!(wall >= 0.03 && cpu < 0.01, "asleep: wall {wall}, cpu {cpu}");
+    }
+}
