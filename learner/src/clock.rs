@@ -40,9 +40,25 @@ impl Lap {
 
     /// `(wall, cpu)` seconds since the last lap, and a new lap from now.
     pub(crate) fn lap(&mut self) -> (f64, f64) {
-        let (wall, cpu) = (Instant::now(), thread_cpu_s());
-        let d = (wall.duration_since(self.wall).as_secs_f64(), cpu - self.cpu);
-        (self.wall, self.cpu) = (wall, cpu);
+        let cpu = self.cpu_lap();
+        (self.wall_lap(), cpu)
+    }
+
+    /// Wall seconds since the last wall lap, and a new one from now. Cheap (the vDSO
+    /// clock); the thread's CPU clock is a system call (~0.3 µs here), too dear for every
+    /// phase of every minibatch.
+    pub(crate) fn wall_lap(&mut self) -> f64 {
+        let now = Instant::now();
+        let d = now.duration_since(self.wall).as_secs_f64();
+        self.wall = now;
+        d
+    }
+
+    /// CPU seconds since the last CPU lap, and a new one from now.
+    pub(crate) fn cpu_lap(&mut self) -> f64 {
+        let now = thread_cpu_s();
+        let d = now - self.cpu;
+        self.cpu = now;
         d
     }
 }
@@ -54,15 +70,15 @@ mod tests {
     #[test]
     fn a_busy_lap_counts_cpu_and_a_sleeping_one_only_wall() {
         let mut lap = Lap::start();
-        let t = Instant::now();
+        // Busy until the thread has used 20 ms of CPU, however loaded the machine.
+        let (t, cpu0) = (Instant::now(), thread_cpu_s());
         let mut x = 0u64;
-        while t.elapsed().as_millis() < 30 {
+        while thread_cpu_s() - cpu0 < 0.02 && t.elapsed().as_secs() < 10 {
             x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
         }
         let (wall, cpu) = lap.lap();
-        assert!(wall >= 0.03 && cpu > 0.01 && cpu <= wall + 0.005, "busy: wall {wall}, cpu {cpu}");
+        assert!(cpu >= 0.02 && cpu <= wall + 1e-3, "busy: wall {wall}, cpu {cpu}");
         std::thread::sleep(std::time::Duration::from_millis(30));
-        let (wall, cpu) = lap.lap();
-        assert!(wall >= 0.03 && cpu < 0.01, "asleep: wall {wall}, cpu {cpu}");
+        assert!(lap.cpu_lap() < 0.01 && lap.wall_lap() >= 0.03, "asleep: the CPU clock ran");
     }
 }

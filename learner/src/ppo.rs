@@ -67,7 +67,8 @@ pub struct UpdateMetrics {
     /// Where that time went.
     pub times: UpdateTimes,
     /// The learner thread's CPU seconds in the same phases (the wall times less the time
-    /// the scheduler gave its core to another thread).
+    /// the scheduler gave its core to another thread): each epoch's CPU seconds split
+    /// between its phases as their wall seconds are (the CPU clock is read per epoch).
     pub cpu_times: UpdateTimes,
 }
 
@@ -90,11 +91,21 @@ pub struct UpdateTimes {
 impl UpdateTimes {
     /// Adds `other`'s seconds to these.
     pub fn add(&mut self, other: &UpdateTimes) {
-        self.prep_s += other.prep_s;
-        self.shuffle_s += other.shuffle_s;
-        self.forward_s += other.forward_s;
-        self.backward_s += other.backward_s;
-        self.optimizer_s += other.optimizer_s;
+        self.add_scaled(other, 1.0);
+    }
+
+    /// Adds `other`'s seconds times `k` to these.
+    fn add_scaled(&mut self, other: &UpdateTimes, k: f64) {
+        self.prep_s += other.prep_s * k;
+        self.shuffle_s += other.shuffle_s * k;
+        self.forward_s += other.forward_s * k;
+        self.backward_s += other.backward_s * k;
+        self.optimizer_s += other.optimizer_s * k;
+    }
+
+    /// All phases' seconds together.
+    fn total(&self) -> f64 {
+        self.prep_s + self.shuffle_s + self.forward_s + self.backward_s + self.optimizer_s
     }
 }
 
@@ -272,7 +283,7 @@ impl Ppo {
     fn optimize(&mut self, b: &Batch, lr: f64) -> Result<UpdateMetrics, LearnerError> {
         let totals = self.epochs(b, lr);
         self.adam.write_vars()?;
-        let EpochTotals { sums, steps, epochs, times, cpu_times } = totals?;
+        let EpochTotals { sums, steps, epochs, times, cpu_times, .. } = totals?;
         let mean = |s: f64| s / steps.max(1) as f64;
         Ok(UpdateMetrics {
             policy_loss: mean(sums[0]),
@@ -359,6 +370,7 @@ impl Ppo {
                 epoch_kl += f64::from(parts.approx_kl);
                 tot.steps += 1;
             }
+            tot.end_epoch(&mut t);
             tot.epochs += 1;
             let kl = epoch_kl / ranges.len().max(1) as f64;
             if self.cfg.target_kl.is_some_and(|target| kl > target) {
@@ -378,14 +390,23 @@ struct EpochTotals {
     epochs: usize,
     times: UpdateTimes,
     cpu_times: UpdateTimes,
+    /// The running epoch's wall seconds by phase.
+    epoch: UpdateTimes,
 }
 
 impl EpochTotals {
-    /// Adds the wall and CPU seconds of the lap `t` ends to the phase `field` picks.
+    /// Adds the wall seconds of the lap `t` ends to the running epoch's phase `field` picks.
     fn add(&mut self, t: &mut Lap, field: impl Fn(&mut UpdateTimes) -> &mut f64) {
-        let (wall, cpu) = t.lap();
-        *field(&mut self.times) += wall;
-        *field(&mut self.cpu_times) += cpu;
+        *field(&mut self.epoch) += t.wall_lap();
+    }
+
+    /// Closes the running epoch: its wall seconds into `times`, and the thread's CPU seconds
+    /// since `t` started (or last ended an epoch) into `cpu_times`, split between the phases
+    /// as their wall seconds are.
+    fn end_epoch(&mut self, t: &mut Lap) {
+        let (epoch, cpu) = (std::mem::take(&mut self.epoch), t.cpu_lap());
+        self.times.add(&epoch);
+        self.cpu_times.add_scaled(&epoch, cpu / epoch.total().max(1e-12));
     }
 }
 

@@ -60,6 +60,12 @@ fn ppo_learns_to_match_the_target() {
             "update {u}: {m:?}"
         );
         assert_eq!(m.samples, 4 * STEPS * N_ENVS);
+        // The phases' CPU seconds fit in the update's, and none exceeds its wall time.
+        let (cpu, wall) = (&m.cpu_times, &m.times);
+        let phases = [(cpu.prep_s, wall.prep_s), (cpu.shuffle_s, wall.shuffle_s), (cpu.forward_s, wall.forward_s), (cpu.backward_s, wall.backward_s), (cpu.optimizer_s, wall.optimizer_s)];
+        assert!(phases.iter().all(|&(c, w)| c >= 0.0 && c <= w + 2e-3), "update {u}: cpu {cpu:?} against wall {wall:?}");
+        let sum: f64 = phases.iter().map(|p| p.0).sum();
+        assert!(sum <= m.update_cpu_seconds + 2e-3 && m.update_cpu_seconds <= m.update_seconds + 2e-3, "update {u}: phases {sum} s, update cpu {} s, wall {} s", m.update_cpu_seconds, m.update_seconds);
         eprintln!(
             "update {u}: sampled reward {mean:.3}, kl {:.4}, clipfrac {:.3}",
             m.approx_kl, m.clipfrac
