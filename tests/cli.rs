@@ -91,13 +91,19 @@ fn bench_env_reports_ratio_against_raw_loop() {
 /// for every role against the pure loop, with the model built from those figures.
 #[test]
 fn bench_train_accounts_every_role_per_env_step() {
-    let v = json_of(&["bench", "train", "--task", "pusher", "--seconds", "3", "--envs", "4", "--fragment-steps", "64", "--json"]);
+    let v = json_of(&["bench", "train", "--task", "pusher", "--seconds", "3", "--windows", "3", "--envs", "4", "--fragment-steps", "64", "--json"]);
     let (e2e, pure) = (v["env_steps_per_s"].as_f64().unwrap(), v["pure_env_steps_per_s"].as_f64().unwrap());
     assert!(e2e > 0.0 && pure > 0.0, "{v}");
     assert!((v["ratio"].as_f64().unwrap() - e2e / pure).abs() < 1e-9);
-    // Pure, end to end, end to end, pure: each window's stolen share of the machine.
-    let steal = v["windows"]["steal_share"].as_array().unwrap();
-    assert_eq!(steal.len(), 4, "{v}");
+    // Three rounds (pure, end to end | end to end, pure | pure, end to end): each window's
+    // rate, and its stolen share of the machine.
+    let w = &v["windows"];
+    for side in ["pure_env_steps_per_s", "env_steps_per_s"] {
+        let rates = w[side].as_array().unwrap();
+        assert!(rates.len() == 3 && rates.iter().all(|r| r.as_f64().unwrap() > 0.0), "{side}: {w}");
+    }
+    let steal = w["steal_share"].as_array().unwrap();
+    assert_eq!(steal.len(), 6, "{v}");
     assert!(steal.iter().all(|s| s.is_null() || s.as_f64().is_some_and(|x| (0.0..=1.0).contains(&x))), "{steal:?}");
     let p = &v["per_env_step"];
     let us = |role: &str| p[role]["cpu_us"].as_f64().unwrap_or_else(|| panic!("no {role}.cpu_us: {p}"));
@@ -108,6 +114,16 @@ fn bench_train_accounts_every_role_per_env_step() {
     let roofline = p["learner_at_roofline_us"].as_f64().unwrap();
     assert!(roofline > 0.0 && roofline < learner, "the learner is never faster than its bare products: {p}");
     assert!(p["ratio_if_learner_at_roofline"].as_f64().unwrap() > model, "{p}");
+    // The learner's CPU by phase of its updates and outside them: nearly all of its CPU.
+    let phases = p["learner_cpu_us_by_phase"].as_object().unwrap();
+    for k in ["prep", "shuffle", "forward", "backward", "optimizer", "outside_updates"] {
+        assert!(phases[k].as_f64().is_some_and(|x| x >= 0.0), "{k}: {p}");
+    }
+    let by_phase: f64 = phases.values().map(|x| x.as_f64().unwrap()).sum();
+    assert!(by_phase <= learner * (1.0 + 1e-9) && by_phase > 0.8 * learner, "phases {by_phase} µs of the learner's {learner}: {p}");
+    let r = &v["roofline"];
+    assert!(r["update_fraction_of_gemm"].as_f64().is_some_and(|x| x > 0.0 && x.is_finite()), "{r}");
+    assert!(r["update_gflops"].as_f64().unwrap() >= r["update_gflops_wall"].as_f64().unwrap() * 0.99, "CPU seconds never exceed wall seconds: {r}");
     // Hardware counters where the machine has them: then both sides count work.
     for role in ["pure", "actors", "learner"] {
         let c = &p[role];
@@ -128,6 +144,7 @@ fn bad_inputs_give_one_clear_line() {
     assert_clean_error(&["env", "rollout", "--task", "pusher", "--seed", "-3"], "-3");
     assert_clean_error(&["bench", "env", "--task", "pusher", "--seconds", "nan"], "nan");
     assert_clean_error(&["bench", "env", "--task", "pusher", "--threads", "0"], "0");
+    assert_clean_error(&["bench", "train", "--windows", "1"], "2..=64");
     assert_clean_error(&["env", "info", "--task", "pusher", "--model", "/no/such/file.xml"], "/no/such/file.xml");
     let broken = temp_file("broken.xml", "<mujoco><worldbody><geom type='sphere' size='x'/>");
     assert_clean_error(&["env", "info", "--task", "pusher", "--model", &broken], "broken.xml");
