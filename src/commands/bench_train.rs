@@ -14,7 +14,8 @@
 //! - with `--algo trgail|gail|bc+ppo`: the same end-to-end run with `--algo ppo` as the
 //!   baseline, and `ratio_vs_ppo` (the discriminator must not be the bottleneck).
 //!
-//! The JSON also shows where the time went in the first end-to-end window (`profile`): the
+//! The JSON also shows where the time went in the first end-to-end window (`profile`; the
+//! per-step and roofline figures add up every end-to-end window): the
 //! learner's wall seconds by phase
 //! (waiting for fragments, scoring them with D, the update's prep / shuffle / forward /
 //! backward / optimizer, publishing, reporting), the actors' inference / env stepping /
@@ -115,6 +116,8 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
     let baseline = with_baseline.then(|| all(&ppos));
     let sum_u64 = |k: &str| trains.iter().map(|t| t[k].as_u64().unwrap_or(0)).sum::<u64>();
     let summary = &trains[0];
+    // Every end-to-end window's counts together, for the figures per step and per CPU second.
+    let costs = trains.iter().skip(1).fold(summary.clone(), |a, b| sum_numbers(&a, b));
     let mut v = json!({
         "task": args.task.name(),
         "algo": cfg.algo.name(),
@@ -131,8 +134,8 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
         "updates": sum_u64("updates"),
         "windows": windows,
         "profile": profile(summary),
-        "roofline": roofline(&summary["profile"], &spec, rows, &gemm),
-        "per_env_step": per_env_step(summary, &pure_all, super::roofline::update_flops_per_sample_epoch(&spec), gemm.candle.max(gemm.host)),
+        "roofline": roofline(&costs["profile"], &spec, rows, &gemm),
+        "per_env_step": per_env_step(&costs, &pure_all, super::roofline::update_flops_per_sample_epoch(&spec), gemm.candle.max(gemm.host)),
     });
     if let Some(ppo) = baseline {
         v["ppo_env_steps_per_s"] = json!(ppo);
@@ -208,8 +211,8 @@ fn step_costs(cpu_s: f64, counts: &ThreadCounts, env_steps: f64) -> Value {
     })
 }
 
-/// The first end-to-end window's cost per env step by role against the pure loop's (both
-/// its windows), and what `ratio` would be if one part cost what it does in isolation:
+/// The end-to-end windows' cost per env step by role (`costs`: their summaries' counts
+/// summed) against the pure loop's (all its windows), and what `ratio` would be if one part cost what it does in isolation:
 /// `ratio ≈ pure / (actors + learner + rest)` (all in CPU µs per step, the machine's cores
 /// fully used), with the learner at its roofline (the update's FLOPs at the bare GEMM rate)
 /// or the actors at the pure loop's cost.
@@ -246,6 +249,26 @@ fn per_env_step(summary: &Value, pure: &PureRun, flops_per_sample_epoch: f64, ro
         "ratio_if_learner_at_roofline": pure_us / (a + roofline_us + r),
         "ratio_if_actors_as_pure": pure_us / (pure_us + l + r),
     })
+}
+
+/// `a` with every number that `b` also has at the same place added to it (objects by key,
+/// arrays by index); anything else is `a`'s. For the additive counts of several windows'
+/// summaries (CPU seconds, steps, counters) — a field that is not a count (a rate, a
+/// maximum) comes out meaningless, so only counts are read from the result.
+fn sum_numbers(a: &Value, b: &Value) -> Value {
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => match (x.as_u64(), y.as_u64()) {
+            (Some(x), Some(y)) => json!(x + y),
+            _ => json!(x.as_f64().unwrap_or(f64::NAN) + y.as_f64().unwrap_or(f64::NAN)),
+        },
+        (Value::Object(x), Value::Object(y)) => {
+            Value::Object(x.iter().map(|(k, v)| (k.clone(), y.get(k).map_or_else(|| v.clone(), |w| sum_numbers(v, w)))).collect())
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            Value::Array(x.iter().enumerate().map(|(i, v)| y.get(i).map_or_else(|| v.clone(), |w| sum_numbers(v, w))).collect())
+        }
+        _ => a.clone(),
+    }
 }
 
 /// GFLOP/s of bare matrix-product loops on the update's shapes, measured in the same run.
@@ -415,4 +438,18 @@ fn pure_env_run(cfg: &TrainConfig, seconds: f64) -> anyhow::Result<PureRun> {
         cpu_s: threads.iter().map(|t| t.0).sum(),
         counts: threads.iter().map(|t| t.1).reduce(|a, b| a.plus(&b)).unwrap_or_default(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn window_counts_add_by_place_and_keep_the_rest() {
+        let a = json!({"cpu_s": 1.5, "steps": 10, "actors": [{"cpu_s": 1.0}, {"cpu_s": 2.0}], "name": "x", "only_a": 3});
+        let b = json!({"cpu_s": 0.25, "steps": 5, "actors": [{"cpu_s": 0.5}], "name": "y", "only_b": 4});
+        let s = sum_numbers(&a, &b);
+        assert_eq!(s, json!({"cpu_s": 1.75, "steps": 15, "actors": [{"cpu_s": 1.5}, {"cpu_s": 2.0}], "name": "x", "only_a": 3}));
+        assert!(s["steps"].is_u64(), "integer counts stay integers");
+    }
 }
