@@ -354,24 +354,8 @@ pub fn pad_rows<'a>(rows: impl IntoIterator<Item = &'a [f32]>, stride: usize, ds
     dst.clear();
     for row in rows {
         assert!(row.len() <= stride, "pad_rows: a row of {} is wider than the stride {stride}", row.len());
-        let start = dst.len();
-        dst.resize(start + stride, 0.0);
-        copy_short(row, &mut dst[start..start + row.len()]);
-    }
-}
-
-/// `dst ← src` (the shorter length) in 8-float moves inline: for the rows of 1–64 floats a
-/// minibatch is gathered from, a call into libc's `memcpy` (and its size dispatch) costs more
-/// than the copy — as `extend_from_slice` in [`pad_rows`], it was ~4 % of a PPO update.
-#[inline(always)]
-pub fn copy_short(src: &[f32], dst: &mut [f32]) {
-    let (d8, d_rest) = dst.as_chunks_mut::<8>();
-    let (s8, s_rest) = src.as_chunks::<8>();
-    for (d, s) in d8.iter_mut().zip(s8) {
-        *d = *s;
-    }
-    for (d, s) in d_rest.iter_mut().zip(s_rest) {
-        *d = *s;
+        dst.extend_from_slice(row);
+        dst.resize(dst.len() + stride - row.len(), 0.0);
     }
 }
 
