@@ -19,8 +19,6 @@
 //! The policy is trained on inputs normalized by the updated normalizer, the same one its
 //! snapshot carries, so what is trained is what actors run.
 
-use std::time::Instant;
-
 use candle_nn::VarMap;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -29,7 +27,7 @@ use trgail_nets::{varmap_to_bytes, Adam, NetError, ObsNormalizer, PolicyNet, Val
 use trgail_proto::NetSpec;
 use trgail_proto::{Header, PolicySnapshot, RolloutFragment};
 
-use crate::clock::{thread_cpu_s, Lap};
+use crate::clock::Lap;
 use crate::batch::{check_fragments, gather_rows, minibatch_ranges, permutation, Batch, BatchPrep};
 use crate::config::PpoConfig;
 use crate::error::LearnerError;
@@ -248,8 +246,9 @@ impl Ppo {
         rewards: &[Vec<f32>],
         progress: f64,
     ) -> Result<UpdateMetrics, LearnerError> {
-        let (start, start_cpu) = (Instant::now(), thread_cpu_s());
-        let mut clock = Lap::start();
+        // One start for the whole update and, as a copy, for its prep phase.
+        let mut whole = Lap::start();
+        let mut clock = whole;
         let n = check_fragments(fragments, rewards, &self.spec)?;
         let mut obs_norm = self.obs_norm.clone();
         for f in fragments {
@@ -273,8 +272,7 @@ impl Ppo {
         self.obs_norm = obs_norm;
         self.reward_scaler = scaler;
         self.version += 1;
-        metrics.update_seconds = start.elapsed().as_secs_f64();
-        metrics.update_cpu_seconds = thread_cpu_s() - start_cpu;
+        (metrics.update_seconds, metrics.update_cpu_seconds) = whole.lap();
         Ok(metrics)
     }
 
@@ -314,8 +312,9 @@ impl Ppo {
         rng.set_stream(self.version);
         let mut tot = EpochTotals::default();
         let ad = self.spec.act_dim as usize;
+        // Each epoch's laps start where the last one's ended (its CPU clock read once).
+        let mut t = Lap::start();
         for epoch in 0..self.cfg.update_epochs {
-            let mut t = Lap::start();
             let perm = permutation(n, &mut rng);
             let mut adv = gather_rows(&b.advantages, 1, &perm);
             if self.cfg.norm_adv {
@@ -401,8 +400,8 @@ impl EpochTotals {
     }
 
     /// Closes the running epoch: its wall seconds into `times`, and the thread's CPU seconds
-    /// since `t` started (or last ended an epoch) into `cpu_times`, split between the phases
-    /// as their wall seconds are.
+    /// since `t` started (or ended the previous epoch) into `cpu_times`, split between the
+    /// phases as their wall seconds are.
     fn end_epoch(&mut self, t: &mut Lap) {
         let (epoch, cpu) = (std::mem::take(&mut self.epoch), t.cpu_lap());
         self.times.add(&epoch);
