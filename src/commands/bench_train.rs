@@ -102,19 +102,18 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
         host: super::roofline::host_gemm_gflops(&spec, rows, 2.0),
     };
     let pure_all = pures.iter().skip(1).fold(pures[0], |a, b| a.merged(b));
-    let pure = pure_all.steps_per_s;
+    let pure = pure_all.steps_per_s();
     let all = |runs: &[Value]| steps_per_s(&runs.iter().collect::<Vec<_>>());
     let e2e = all(&trains);
     let windows = json!({
         "seconds_each": window_s,
-        "pure_env_steps_per_s": pures.iter().map(|p| p.steps_per_s).collect::<Vec<_>>(),
+        "pure_env_steps_per_s": pures.iter().map(PureRun::steps_per_s).collect::<Vec<_>>(),
         "env_steps_per_s": trains.iter().map(|t| steps_per_s(&[t])).collect::<Vec<_>>(),
         "startup_s": trains.iter().map(|t| t["startup_s"].clone()).collect::<Vec<_>>(),
         "ppo_env_steps_per_s": with_baseline.then(|| ppos.iter().map(|t| steps_per_s(&[t])).collect::<Vec<_>>()),
         "steal_share": steal,
     });
     let baseline = with_baseline.then(|| all(&ppos));
-    let sum_u64 = |k: &str| trains.iter().map(|t| t[k].as_u64().unwrap_or(0)).sum::<u64>();
     let summary = &trains[0];
     // Every end-to-end window's counts together, for the figures per step and per CPU second.
     let costs = trains.iter().skip(1).fold(summary.clone(), |a, b| sum_numbers(&a, b));
@@ -130,8 +129,8 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
         "pure_env_steps_per_s": pure,
         "ratio": e2e / pure,
         "windows_per_side": rounds,
-        "env_steps": sum_u64("env_steps"),
-        "updates": sum_u64("updates"),
+        "env_steps": costs["env_steps"].as_u64().unwrap_or(0),
+        "updates": costs["updates"].as_u64().unwrap_or(0),
         "windows": windows,
         "profile": profile(summary),
         "roofline": roofline(&costs["profile"], &spec, rows, &gemm),
@@ -212,7 +211,8 @@ fn step_costs(cpu_s: f64, counts: &ThreadCounts, env_steps: f64) -> Value {
 }
 
 /// The end-to-end windows' cost per env step by role (`costs`: their summaries' counts
-/// summed) against the pure loop's (all its windows), and what `ratio` would be if one part cost what it does in isolation:
+/// summed) against the pure loop's (all its windows), and what `ratio` would be if one part
+/// cost what it does in isolation:
 /// `ratio ≈ pure / (actors + learner + rest)` (all in CPU µs per step, the machine's cores
 /// fully used), with the learner at its roofline (the update's FLOPs at the bare GEMM rate)
 /// or the actors at the pure loop's cost.
@@ -371,22 +371,26 @@ enum Side {
     Ppo,
 }
 
-/// The pure-env loop of one window: its rate and what its threads spent.
+/// The pure-env loop of one window (or several): its wall seconds, steps and what its
+/// threads spent.
 #[derive(Debug, Clone, Copy)]
 struct PureRun {
-    steps_per_s: f64,
+    seconds: f64,
     env_steps: u64,
     cpu_s: f64,
     counts: ThreadCounts,
 }
 
 impl PureRun {
-    /// Windows together: their steps and CPU summed, the rate their steps over their
-    /// seconds (each window's seconds recovered from its own rate).
+    /// Env steps per wall second.
+    fn steps_per_s(&self) -> f64 {
+        self.env_steps as f64 / self.seconds.max(1e-9)
+    }
+
+    /// Windows together: their seconds, steps and CPU summed.
     fn merged(&self, other: &PureRun) -> PureRun {
-        let secs = |p: &PureRun| p.env_steps as f64 / p.steps_per_s.max(1e-9);
         PureRun {
-            steps_per_s: (self.env_steps + other.env_steps) as f64 / (secs(self) + secs(other)).max(1e-9),
+            seconds: self.seconds + other.seconds,
             env_steps: self.env_steps + other.env_steps,
             cpu_s: self.cpu_s + other.cpu_s,
             counts: self.counts.plus(&other.counts),
@@ -433,7 +437,7 @@ fn pure_env_run(cfg: &TrainConfig, seconds: f64) -> anyhow::Result<PureRun> {
     let threads = results.into_iter().collect::<anyhow::Result<Vec<_>>>()?;
     let env_steps = steps.load(Ordering::Relaxed);
     Ok(PureRun {
-        steps_per_s: env_steps as f64 / start.elapsed().as_secs_f64(),
+        seconds: start.elapsed().as_secs_f64(),
         env_steps,
         cpu_s: threads.iter().map(|t| t.0).sum(),
         counts: threads.iter().map(|t| t.1).reduce(|a, b| a.plus(&b)).unwrap_or_default(),
