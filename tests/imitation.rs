@@ -170,3 +170,31 @@ fn demo_starts_put_the_actors_goals_where_the_demonstrations_had_them() {
     assert!(rows >= 4096, "{rows} rows");
     assert!(at_demo_goal as f64 >= 0.9 * rows as f64, "{at_demo_goal} of {rows} rows have a demonstration's goal");
 }
+
+/// `disc.inputs = "obs"`: a recorded GAIL run's discriminator snapshots read the observation
+/// alone (a first layer 23 wide), the learner scores with them (D's mean on its batches is in
+/// metrics.csv) and the snapshots still carry the task's action width and range.
+#[test]
+fn a_discriminator_of_the_observation_alone_runs_end_to_end() {
+    use trgail::record::LogReader;
+    use trgail_nets::DiscScorer;
+    use trgail_proto::{decode, DiscriminatorSnapshot};
+    let dir = temp_dir("disc-obs-only");
+    let mut cfg = trgail_config(8192, 2);
+    cfg.algo = Algo::Gail;
+    cfg.disc.inputs = trgail_discriminator::DiscInputs::Obs;
+    cfg.record = true;
+    cfg.eval_episodes = 2;
+    embedded(&cfg, &dir, None).unwrap();
+    let (msgs, _) = LogReader::open(&dir.join("log.mcap")).unwrap().read_all();
+    let snaps: Vec<DiscriminatorSnapshot> =
+        msgs.iter().filter(|m| m.topic.ends_with("/disc")).map(|m| decode(&m.data).unwrap()).collect();
+    assert!(!snaps.is_empty(), "no discriminator snapshot recorded");
+    for snap in &snaps {
+        assert_eq!((snap.obs_dim, snap.act_dim), (23, 7));
+        assert!(!DiscScorer::from_snapshot(snap).unwrap().uses_action());
+    }
+    let csv = std::fs::read_to_string(dir.join("metrics.csv")).unwrap();
+    let d: Vec<f64> = column(&csv, "d_mean").iter().filter_map(|v| v.parse().ok()).filter(|v: &f64| v.is_finite()).collect();
+    assert!(!d.is_empty() && d.iter().all(|v| (0.0..=1.0).contains(v)), "d_mean {d:?}");
+}

@@ -119,7 +119,7 @@ impl Discriminator {
         let corrupt = CheckpointError::corrupt(&meta_path);
         let mut d = Discriminator::new(meta.config).map_err(|e| corrupt(e.to_string()))?;
 
-        let in_dim = d.net().obs_dim() + d.net().act_dim();
+        let in_dim = d.net().in_dim();
         let expected = disc_tensors(in_dim, &d.config().settings.hidden);
         read_vars(&mut d.varmap, &dir.join(CHECKPOINT_WEIGHTS), &expected)?;
         let moments = read_tensors(&dir.join(CHECKPOINT_OPTIMIZER), &d.adam.moment_names())?;

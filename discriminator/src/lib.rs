@@ -54,5 +54,5 @@ pub use service::{
     DiscIncoming, DiscIo, DiscService, DiscServiceConfig, DiscSummary, LrSchedule, RunPace,
     MAX_BACKLOG_FRAGMENTS,
 };
-pub use settings::DiscSettings;
+pub use settings::{DiscInputs, DiscSettings};
 pub use trainer::{DiscConfig, Discriminator, Metrics, DISC_ADAM_EPS};

@@ -6,6 +6,52 @@ use trgail_proto::{MAX_HIDDEN_LAYERS, MAX_HIDDEN_WIDTH};
 
 use crate::error::DiscError;
 
+/// What the discriminator reads of a transition.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DiscInputs {
+    /// `D(s, a)`: the normalized observation and the scaled action (GAIL as published).
+    #[default]
+    ObsAction,
+    /// `D(s)`: the normalized observation alone, as in imitation from observation (GAIfO;
+    /// the `imitation` library's reward nets with `use_action=False`): the expert's action
+    /// noise is invisible to D, which can then only tell the two sides apart by the states
+    /// they reach.
+    Obs,
+}
+
+impl DiscInputs {
+    /// Whether D reads the action.
+    pub fn uses_action(self) -> bool {
+        matches!(self, DiscInputs::ObsAction)
+    }
+
+    /// D's input width for a task of `obs_dim` and `act_dim`.
+    pub fn width(self, obs_dim: usize, act_dim: usize) -> usize {
+        obs_dim + if self.uses_action() { act_dim } else { 0 }
+    }
+
+    /// Its name in a config file and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            DiscInputs::ObsAction => "obs-action",
+            DiscInputs::Obs => "obs",
+        }
+    }
+}
+
+impl std::str::FromStr for DiscInputs {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "obs-action" => Ok(DiscInputs::ObsAction),
+            "obs" => Ok(DiscInputs::Obs),
+            _ => Err(format!("unknown discriminator inputs {s:?}: expected obs-action or obs")),
+        }
+    }
+}
+
 /// The discriminator's hyper-parameters and training schedule. Every field has a default; in a
 /// TOML or JSON file, unknown keys are an error.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -42,6 +88,8 @@ pub struct DiscSettings {
     pub steps_per_update: usize,
     /// Publish a snapshot (and report metrics) every this many training steps.
     pub publish_every: u64,
+    /// What D reads: `obs-action` (the default) or `obs`.
+    pub inputs: DiscInputs,
 }
 
 impl Default for DiscSettings {
@@ -59,6 +107,7 @@ impl Default for DiscSettings {
             obs_clip: trgail_nets::DEFAULT_OBS_CLIP,
             steps_per_update: 8,
             publish_every: 2,
+            inputs: DiscInputs::ObsAction,
         }
     }
 }
@@ -125,6 +174,12 @@ mod tests {
         assert_eq!((s.lr, s.hidden.clone()), (1e-3, vec![32]));
         assert_eq!(s.batch, DiscSettings::default().batch);
         assert!(serde_json::from_str::<DiscSettings>(r#"{"batchh": 4}"#).is_err());
+        let s: DiscSettings = serde_json::from_str(r#"{"inputs": "obs"}"#).unwrap();
+        assert_eq!(s.inputs, DiscInputs::Obs);
+        assert!(serde_json::from_str::<DiscSettings>(r#"{"inputs": "action"}"#).is_err());
+        assert_eq!(("obs".parse(), "obs-action".parse()), (Ok(DiscInputs::Obs), Ok(DiscInputs::ObsAction)));
+        assert!("state".parse::<DiscInputs>().unwrap_err().contains("obs-action or obs"));
+        assert_eq!((DiscInputs::Obs.width(23, 7), DiscInputs::ObsAction.width(23, 7)), (23, 30));
         for bad in [
             DiscSettings { steps_per_update: 0, ..DiscSettings::default() },
             DiscSettings { label_smoothing: 0.5, ..DiscSettings::default() },

@@ -128,6 +128,7 @@ impl Discriminator {
             cfg.act_low.clone(),
             cfg.act_high.clone(),
             &cfg.settings.hidden,
+            cfg.settings.inputs,
             &mut rng,
         )?;
         let vars: Vec<_> = {
@@ -135,8 +136,7 @@ impl Discriminator {
             data.iter().map(|(k, v)| (k.clone(), v.clone())).collect()
         };
         let adam = Adam::new(vars, DISC_ADAM_EPS)?;
-        let act_dim = net.act_dim();
-        let in_dim = cfg.obs_dim + act_dim;
+        let (act_dim, in_dim) = (net.act_dim(), net.in_dim());
         let host = HostStep::new(
             &disc_layer_dims(in_dim, &cfg.settings.hidden),
             &disc_tensors(in_dim, &cfg.settings.hidden),

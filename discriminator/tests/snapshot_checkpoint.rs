@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use trgail_discriminator::{
-    DiscConfig, DiscError, DiscSettings, Discriminator, CHECKPOINT_META, CHECKPOINT_OPTIMIZER, CHECKPOINT_WEIGHTS,
+    DiscConfig, DiscError, DiscInputs, DiscSettings, Discriminator, CHECKPOINT_META, CHECKPOINT_OPTIMIZER, CHECKPOINT_WEIGHTS,
 };
 use trgail_nets::{CheckpointError, DiscScorer, NetError};
 use trgail_proto::{decode, encode, DiscriminatorSnapshot, Header};
@@ -127,6 +127,51 @@ fn the_scorer_matches_the_discriminator_on_random_data() {
     let mut wrong = snap;
     wrong.hidden = vec![64, 32];
     assert!(DiscScorer::from_snapshot(&wrong).is_err());
+}
+
+#[test]
+fn a_discriminator_of_the_observation_alone_scores_states_and_survives_a_checkpoint() {
+    let mut rng = ChaCha8Rng::seed_from_u64(31);
+    // The two sides differ in their observations only (shifted by ±0.75 in every dimension).
+    let shifted = |rng: &mut ChaCha8Rng, n: usize, by: f32| {
+        let (mut obs, act) = rows(rng, n, 0.0);
+        obs.iter_mut().for_each(|o| *o += by);
+        (obs, act)
+    };
+    let (expert, agent) = (shifted(&mut rng, 400, 0.75), shifted(&mut rng, 400, -0.75));
+    let mut disc = Discriminator::new(with(|s| s.inputs = DiscInputs::Obs)).unwrap();
+    assert_eq!((disc.net().in_dim(), disc.net().act_dim()), (OBS, ACT));
+    disc.add_expert(&expert.0, &expert.1).unwrap();
+    disc.add_agent(&agent.0, &agent.1).unwrap();
+    for _ in 0..80 {
+        disc.train_step().unwrap();
+    }
+    let snap: DiscriminatorSnapshot = decode(&encode(&disc.snapshot(Header::new("run", "disc", 0)).unwrap()).unwrap()).unwrap();
+    // The wire message keeps the task's action width and range; the first layer says D reads
+    // the observation alone.
+    assert_eq!((snap.obs_dim, snap.act_dim, snap.act_low.len()), (23, 7, 7));
+    let scorer = DiscScorer::from_snapshot(&snap).unwrap();
+    assert!(!scorer.uses_action());
+    let (obs, act) = shifted(&mut rng, 300, 0.0);
+    let want = disc.logits(&obs, &act).unwrap();
+    let got = scorer.logits(&obs, &act).unwrap();
+    let worst = want.iter().zip(&got).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
+    assert!(worst < 1e-5, "largest difference {worst}");
+    // The actions are not read: other actions, the same logits.
+    let other: Vec<f32> = act.iter().map(|a| -a * 3.0).collect();
+    assert_eq!(disc.logits(&obs, &other).unwrap(), want);
+    assert_eq!(scorer.logits(&obs, &other).unwrap(), got);
+    // It has learned the states apart: expert-side states score above agent-side ones.
+    let mean = |v: Vec<f32>| v.iter().sum::<f32>() / v.len() as f32;
+    let (e, a) = (mean(disc.logits(&expert.0, &expert.1).unwrap()), mean(disc.logits(&agent.0, &agent.1).unwrap()));
+    assert!(e > a + 1.0, "expert logit {e}, agent logit {a}");
+
+    let dir = temp_dir("obs-only");
+    disc.save_checkpoint(&dir).unwrap();
+    let back = Discriminator::load_checkpoint(&dir).unwrap();
+    assert_eq!(back.config().settings.inputs, DiscInputs::Obs);
+    assert_eq!(back.logits(&obs, &act).unwrap(), want);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

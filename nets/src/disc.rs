@@ -7,6 +7,10 @@
 //! act [n, act] ─ disc_action ┴► x [n, obs+act] ─ (x·Wᵀ + b, tanh) × hidden ─ x·wᵀ + b ─► logit [n]
 //! ```
 //!
+//! A discriminator of the observation alone (the discriminator's `inputs = "obs"`) has a first
+//! layer `obs` wide and takes `x = normalize(obs)`; the snapshot's `act_dim` and action range
+//! still describe the task's actions, and the scorer tells the two kinds apart by that width.
+//!
 //! The discriminator crate trains the same network with candle (`linear` then [`tanh`] per
 //! hidden layer, a linear head); this module computes the same function with the same
 //! activation ([`tanh_f32`], which the candle op applies elementwise), the same normalizer code
@@ -63,6 +67,9 @@ pub struct DiscScorer {
     version: u64,
     obs_dim: usize,
     act_dim: usize,
+    /// Whether D reads the action (its first layer is `obs_dim + act_dim` wide) or the
+    /// observation alone (`obs_dim` wide).
+    uses_action: bool,
     norm: ObsNormalizer,
     act_low: Vec<f32>,
     act_high: Vec<f32>,
@@ -73,13 +80,20 @@ pub struct DiscScorer {
 impl DiscScorer {
     /// Loads a snapshot: validates it (dimensions, hidden widths, normalizer, action range),
     /// then checks every weight's name, shape, dtype and finiteness against
-    /// [`disc_tensors`] of its `obs_dim + act_dim` and `hidden`. Any mismatch is a
-    /// [`NetError`], never a panic.
+    /// [`disc_tensors`] of its `obs_dim + act_dim` (D of observation and action) or else of
+    /// its `obs_dim` (D of the observation alone) and `hidden`. Any mismatch is a
+    /// [`NetError`] (the one against `obs_dim + act_dim`), never a panic.
     pub fn from_snapshot(snap: &DiscriminatorSnapshot) -> Result<Self, NetError> {
         snap.validate().map_err(NetError::DiscSnapshot)?;
         let (obs_dim, act_dim) = (snap.obs_dim as usize, snap.act_dim as usize);
         let hidden: Vec<usize> = snap.hidden.iter().map(|&h| h as usize).collect();
-        let tensors = load_checked(&snap.weights, &disc_tensors(obs_dim + act_dim, &hidden))?;
+        let (tensors, uses_action) = match load_checked(&snap.weights, &disc_tensors(obs_dim + act_dim, &hidden)) {
+            Ok(t) => (t, true),
+            Err(full) => match load_checked(&snap.weights, &disc_tensors(obs_dim, &hidden)) {
+                Ok(t) => (t, false),
+                Err(_) => return Err(full),
+            },
+        };
         let norm = ObsNormalizer::from_state(snap.obs_norm.clone(), snap.obs_dim)
             .map_err(NetError::ObsNorm)?;
         let get = |name: String| tensors.get(&name).ok_or(NetError::MissingTensor { name });
@@ -97,6 +111,7 @@ impl DiscScorer {
             version: snap.version,
             obs_dim,
             act_dim,
+            uses_action,
             norm,
             act_low: snap.act_low.clone(),
             act_high: snap.act_high.clone(),
@@ -114,9 +129,14 @@ impl DiscScorer {
         self.obs_dim
     }
 
-    /// Action width.
+    /// Action width (of the rows [`Self::logits`] takes, whether or not D reads them).
     pub fn act_dim(&self) -> usize {
         self.act_dim
+    }
+
+    /// Whether D reads the action, or the observation alone.
+    pub fn uses_action(&self) -> bool {
+        self.uses_action
     }
 
     /// The observation normalizer the snapshot's inputs go through.
@@ -125,7 +145,8 @@ impl DiscScorer {
     }
 
     /// Logits of D for `n = obs.len() / obs_dim` rows: obs [n, obs_dim] raw (normalized
-    /// here), act [n, act_dim] (NaN → 0, then clipped to the snapshot's range). `D = σ(logit)`
+    /// here), act [n, act_dim] (NaN → 0, then clipped to the snapshot's range; checked but not
+    /// read by a D of the observation alone). `D = σ(logit)`
     /// and `log D = −softplus(−logit)`. Fails with [`NetError::Length`] when `obs` is not whole
     /// rows or `act` does not have the same number of rows.
     pub fn logits(&self, obs: &[f32], act: &[f32]) -> Result<Vec<f32>, NetError> {
@@ -188,11 +209,14 @@ impl DiscScorer {
             .zip(out.iter_mut())
         {
             self.norm.normalize(o, &mut x[..od]);
-            let clipped = self.act_low.iter().zip(&self.act_high);
-            for ((xj, &v), (&lo, &hi)) in x[od..od + ad].iter_mut().zip(a).zip(clipped) {
-                *xj = disc_action(v, lo, hi);
+            let mut input = od;
+            if self.uses_action {
+                let clipped = self.act_low.iter().zip(&self.act_high);
+                for ((xj, &v), (&lo, &hi)) in x[od..od + ad].iter_mut().zip(a).zip(clipped) {
+                    *xj = disc_action(v, lo, hi);
+                }
+                input += ad;
             }
-            let mut input = od + ad;
             for layer in hidden {
                 let n = layer.output();
                 layer.forward(&x[..input], &mut h[..n]);
@@ -295,6 +319,28 @@ mod tests {
             assert!((got - want).abs() < 1e-6, "{got} vs {want}");
         }
         assert!(s.logits(&[], &[]).unwrap().is_empty());
+    }
+
+    #[test]
+    fn a_discriminator_of_the_observation_alone_ignores_the_action() {
+        // 1 input → 1 hidden unit → logit: h = tanh(2 x_o + 0.5), logit = 3h − 1.
+        let s = DiscScorer::from_snapshot(&snapshot(
+            vec![1],
+            &[
+                ("disc.l0.weight", vec![1, 1], vec![2.0]),
+                ("disc.l0.bias", vec![1], vec![0.5]),
+                ("disc.logit.weight", vec![1, 1], vec![3.0]),
+                ("disc.logit.bias", vec![1], vec![-1.0]),
+            ],
+        ))
+        .unwrap();
+        assert!(!s.uses_action() && DiscScorer::from_snapshot(&tiny()).unwrap().uses_action());
+        let l = s.logits(&[3.0, 3.0], &[0.25, f32::NAN]).unwrap();
+        let xo = 2.0 * (1.0 / (4.0f64 + 1e-8).sqrt()) as f32;
+        let want = 3.0 * tanh_f32(2.0 * xo + 0.5) - 1.0;
+        assert!(l.iter().all(|got| (got - want).abs() < 1e-6), "{l:?} vs {want}");
+        // The rows still have to be whole.
+        assert!(matches!(s.logits(&[3.0, 3.0], &[0.25]), Err(NetError::Length { what: "act", .. })));
     }
 
     #[test]

@@ -52,6 +52,12 @@ variants=(
   # The default with the policy's log σ starting at -1 (σ ≈ 0.37) instead of 0, as the paper
   # authors' code: under GAIL the policy's σ stays near 0.8-1 for 5M steps on Thrower.
   "logstd-1|--init-log-std -1"
+  # D of the observation alone (imitation from observation): the expert's action noise is
+  # invisible to D, which must tell the sides apart by the states they reach (the ball's
+  # flight to the goal on Thrower). With the default sampled demos, and with the mean-action
+  # ones (no noise in the expert's states either).
+  "obs-only|--disc-inputs obs"
+  "obs-only-mean|--demo-set mean --disc-inputs obs"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"

@@ -9,6 +9,8 @@ out=results/calibrated
 run() { "$bin" experiment paper --out "$out" --steps 3000000 "$@"; }
 # Thrower at 5M steps (the budget the issue allows it; its 3M curves were still rising).
 run_5m() { "$bin" experiment paper --out "$out/thrower-5m" --tasks thrower --steps 5000000 "$@"; }
+# Thrower GAIL at 20M steps: its 5M curves were still rising (the paper authors' code runs to 50M).
+run_20m() { "$bin" experiment paper --out "$out/thrower-20m" --tasks thrower --steps 20000000 "$@"; }
 part=${1:-all}
 case $part in
   1|all) run --tasks thrower --trajectories 15 --algos gail,trgail --seeds 2 ;;&
@@ -47,5 +49,6 @@ case $part in
   33|all) run_5m --trajectories 15,10,5,1 --algos bc+ppo --seed-list 3,4 ;;&
   34|all) run_5m --trajectories 15 --algos ppo --seeds 5 ;;&
   35|all) run --tasks thrower --trajectories 1,5,10 --algos trgail:paper-weighting,trgail:adaptive --seeds 3 ;;&
+  36|all) run_20m --trajectories 15 --algos gail --seed-list 0 ;;&
   *) ;;
 esac

@@ -15,6 +15,7 @@ use clap::Args;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 use trgail_actor::Task;
+use trgail_discriminator::DiscInputs;
 use trgail_learner::{IlSchedule, Psi, RewardKind};
 
 /// The default of the dotted config key `key` (`steps`, `imitation.w_il`) as the help shows
@@ -212,6 +213,8 @@ pub struct DiscArgs {
     pub disc_entropy: Option<f64>,
     #[arg(long, visible_alias = "publish-every", help = h("Publish a discriminator snapshot every this many training steps.", "disc.publish_every"))]
     pub disc_publish_every: Option<u64>,
+    #[arg(long, value_name = "INPUTS", help = h("What the discriminator reads: obs-action (D(s, a), GAIL's) or obs (D(s), the observation alone).", "disc.inputs"))]
+    pub disc_inputs: Option<DiscInputs>,
 }
 
 impl DiscArgs {
@@ -227,6 +230,7 @@ impl DiscArgs {
         set(&mut d.grad_penalty, &self.grad_penalty);
         set(&mut d.entropy_bonus, &self.disc_entropy);
         set(&mut d.publish_every, &self.disc_publish_every);
+        set(&mut d.inputs, &self.disc_inputs);
     }
 }
 
