@@ -58,6 +58,10 @@ variants=(
   # ones (no noise in the expert's states either).
   "obs-only|--disc-inputs obs"
   "obs-only-mean|--demo-set mean --disc-inputs obs"
+  # The policy's learning rate held at 3e-4 instead of annealed to 0 over the budget: in a
+  # 20M-step Thrower GAIL run the policy's entropy only started to fall while the rate was
+  # still high, where a 5M run has annealed it to a fifth by 4M.
+  "const-lr|--anneal-lr false"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"

@@ -164,8 +164,10 @@ pub struct AlgoArgs {
     pub checkpoint_every: Option<u64>,
     #[arg(long, help = h("Episodes of the final deterministic evaluation.", "eval_episodes"))]
     pub eval_episodes: Option<usize>,
-    #[arg(long, help = h("PPO learning rate (annealed linearly to 0).", "ppo.learning_rate"))]
+    #[arg(long, help = h("PPO learning rate (annealed linearly to 0 unless --anneal-lr false).", "ppo.learning_rate"))]
     pub lr: Option<f64>,
+    #[arg(long, value_name = "BOOL", help = h("Anneal the PPO learning rate linearly to 0 over the run (true/false).", "ppo.anneal_lr"))]
+    pub anneal_lr: Option<bool>,
     #[arg(long, help = h("PPO entropy coefficient.", "ppo.ent_coef"))]
     pub ent_coef: Option<f64>,
     #[arg(long, allow_hyphen_values = true, help = h("The policy's initial log σ per action dimension (-1: σ ≈ 0.37, as the TRGAIL authors' code).", "ppo.init_log_std"))]
@@ -187,6 +189,7 @@ impl AlgoArgs {
         set(&mut c.checkpoint_every, &self.checkpoint_every);
         set(&mut c.eval_episodes, &self.eval_episodes);
         set(&mut c.ppo.learning_rate, &self.lr);
+        set(&mut c.ppo.anneal_lr, &self.anneal_lr);
         set(&mut c.ppo.ent_coef, &self.ent_coef);
         set(&mut c.ppo.init_log_std, &self.init_log_std);
     }
@@ -275,5 +278,26 @@ mod tests {
         assert_eq!(config_default("demos"), None);
         assert_eq!(config_default("no.such.key"), None);
         assert_eq!(h("Env steps.", "steps"), "Env steps. [config steps; default: 1000000]");
+        assert_eq!(config_default("ppo.anneal_lr").as_deref(), Some("true"));
+        assert_eq!(config_default("disc.inputs").as_deref(), Some("obs-action"));
+    }
+
+    #[test]
+    fn the_learning_rate_schedule_and_the_discriminator_inputs_are_flags() {
+        use clap::Parser;
+        #[derive(Parser)]
+        struct Cli {
+            #[command(flatten)]
+            algo: AlgoArgs,
+            #[command(flatten)]
+            disc: DiscArgs,
+        }
+        let cli = Cli::try_parse_from(["t", "--anneal-lr", "false", "--disc-inputs", "obs"]).unwrap();
+        let mut c = TrainConfig::default();
+        cli.algo.apply(&mut c);
+        cli.disc.apply(&mut c);
+        assert!(!c.ppo.anneal_lr);
+        assert_eq!(c.disc.inputs, DiscInputs::Obs);
+        assert!(Cli::try_parse_from(["t", "--disc-inputs", "action"]).is_err());
     }
 }
