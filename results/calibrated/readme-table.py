@@ -6,7 +6,13 @@ import pathlib, re
 
 root = pathlib.Path(__file__).resolve().parents[2]
 here = root / "results/calibrated"
-tables = [here / "paper-table.md"] + sorted(here.glob("*/paper-table.md"))
+def budget_of(path):
+    m = re.search(r"Budget (\d+) env steps", path.read_text())
+    return int(m.group(1)) if m else 0
+
+
+# The grids beside the main one, smallest budget first (thrower-5m before thrower-20m).
+tables = [here / "paper-table.md"] + sorted(here.glob("*/paper-table.md"), key=budget_of)
 blocks = []
 for path in tables:
     table = path.read_text()
