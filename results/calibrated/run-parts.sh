@@ -50,5 +50,6 @@ case $part in
   34|all) run_5m --trajectories 15 --algos ppo --seeds 5 ;;&
   35|all) run --tasks thrower --trajectories 1,5,10 --algos trgail:paper-weighting,trgail:adaptive --seeds 3 ;;&
   36|all) run_20m --trajectories 15 --algos gail --seed-list 0 ;;&
+  37|all) run_20m --trajectories 15 --algos trgail --seed-list 0 ;;&
   *) ;;
 esac
