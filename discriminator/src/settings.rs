@@ -30,14 +30,6 @@ impl DiscInputs {
     pub fn width(self, obs_dim: usize, act_dim: usize) -> usize {
         obs_dim + if self.uses_action() { act_dim } else { 0 }
     }
-
-    /// Its name in a config file and on the command line.
-    pub fn name(self) -> &'static str {
-        match self {
-            DiscInputs::ObsAction => "obs-action",
-            DiscInputs::Obs => "obs",
-        }
-    }
 }
 
 impl std::str::FromStr for DiscInputs {

@@ -24,7 +24,7 @@ use crate::error::NetError;
 use crate::inference::Dense;
 use crate::normalize::ObsNormalizer;
 use crate::tanh::tanh_in_place;
-use crate::weights::load_checked;
+use crate::weights::{check_tensors, parse_f32_tensors};
 use trgail_proto::{mlp_dims, mlp_tensors, DiscriminatorSnapshot, Message};
 
 /// Path of the discriminator's tensors (`disc.l0.weight`, …).
@@ -87,12 +87,14 @@ impl DiscScorer {
         snap.validate().map_err(NetError::DiscSnapshot)?;
         let (obs_dim, act_dim) = (snap.obs_dim as usize, snap.act_dim as usize);
         let hidden: Vec<usize> = snap.hidden.iter().map(|&h| h as usize).collect();
-        let (tensors, uses_action) = match load_checked(&snap.weights, &disc_tensors(obs_dim + act_dim, &hidden)) {
-            Ok(t) => (t, true),
-            Err(full) => match load_checked(&snap.weights, &disc_tensors(obs_dim, &hidden)) {
-                Ok(t) => (t, false),
-                Err(_) => return Err(full),
-            },
+        // Parsed once, then checked against D(s, a)'s schema or else D(s)'s.
+        let tensors = parse_f32_tensors(&snap.weights)?;
+        let uses_action = match check_tensors(&tensors, &disc_tensors(obs_dim + act_dim, &hidden)) {
+            Ok(()) => true,
+            Err(full) => {
+                check_tensors(&tensors, &disc_tensors(obs_dim, &hidden)).map_err(|_| full)?;
+                false
+            }
         };
         let norm = ObsNormalizer::from_state(snap.obs_norm.clone(), snap.obs_dim)
             .map_err(NetError::ObsNorm)?;

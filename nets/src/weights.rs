@@ -85,6 +85,17 @@ pub fn load_checked(
     expected: &[(String, Vec<usize>)],
 ) -> Result<BTreeMap<String, F32Tensor>, NetError> {
     let tensors = parse_f32_tensors(bytes)?;
+    check_tensors(&tensors, expected)?;
+    Ok(tensors)
+}
+
+/// The checks of [`load_checked`] on tensors already parsed: every expected tensor present
+/// with its shape, nothing else, every value finite. For a caller that tries more than one
+/// schema on the same bytes.
+pub(crate) fn check_tensors(
+    tensors: &BTreeMap<String, F32Tensor>,
+    expected: &[(String, Vec<usize>)],
+) -> Result<(), NetError> {
     for (name, shape) in expected {
         let t = tensors
             .get(name)
@@ -110,7 +121,7 @@ pub fn load_checked(
     {
         return Err(NetError::UnexpectedTensor { name: name.clone() });
     }
-    Ok(tensors)
+    Ok(())
 }
 
 /// candle CPU tensors of parsed tensors, for a [`VarBuilder::from_tensors`](candle_nn::VarBuilder::from_tensors).
