@@ -114,6 +114,12 @@ fn bench_train_accounts_every_role_per_env_step() {
     let roofline = p["learner_at_roofline_us"].as_f64().unwrap();
     assert!(roofline > 0.0 && roofline < learner, "the learner is never faster than its bare products: {p}");
     assert!(p["ratio_if_learner_at_roofline"].as_f64().unwrap() > model, "{p}");
+    // The same products beside the pure loop's threads: a rate of their own thread's CPU
+    // seconds, and the ratio the learner would give at it.
+    let loaded = p["learner_at_roofline_beside_envs_us"].as_f64().unwrap();
+    assert!(loaded > 0.0 && loaded.is_finite(), "{p}");
+    let at_loaded = p["ratio_if_learner_at_roofline_beside_envs"].as_f64().unwrap();
+    assert!((at_loaded - pure_us / (actors + loaded + rest)).abs() < 1e-9 * at_loaded, "{p}");
     // The learner's CPU by phase of its updates and outside them: nearly all of its CPU.
     let phases = p["learner_cpu_us_by_phase"].as_object().unwrap();
     for k in ["prep", "shuffle", "forward", "backward", "optimizer", "outside_updates"] {
@@ -123,6 +129,9 @@ fn bench_train_accounts_every_role_per_env_step() {
     assert!(by_phase <= learner * (1.0 + 1e-9) && by_phase > 0.8 * learner, "phases {by_phase} µs of the learner's {learner}: {p}");
     let r = &v["roofline"];
     assert!(r["update_fraction_of_gemm"].as_f64().is_some_and(|x| x > 0.0 && x.is_finite()), "{r}");
+    for k in ["host_gemm_gflops_beside_envs", "update_fraction_of_gemm_beside_envs"] {
+        assert!(r[k].as_f64().is_some_and(|x| x > 0.0 && x.is_finite()), "{k}: {r}");
+    }
     assert!(r["update_gflops"].as_f64().unwrap() >= r["update_gflops_wall"].as_f64().unwrap() * 0.99, "CPU seconds never exceed wall seconds: {r}");
     // Hardware counters where the machine has them: then both sides count work.
     for role in ["pure", "actors", "learner"] {

@@ -22,7 +22,8 @@
 //! publishing / waiting seconds, the discriminator's training and publishing, and every
 //! role's CPU seconds against the process's. `roofline` sets the update's GFLOP/s against
 //! bare loops of the same matrix products (candle's matmul and the learner's own kernels),
-//! measured last in the same run. `windows.steal_share` is the share of the machine's CPU
+//! measured last in the same run, alone and again beside the pure-env threads (the cores
+//! shared as in a run: what a GEMM gets per CPU second there). `windows.steal_share` is the share of the machine's CPU
 //! time the hypervisor took in each window, in the order they ran (a shared VM's noise,
 //! named). `per_env_step` puts every role's CPU µs, instructions and
 //! cycles per env step (hardware counters where the machine has them) beside the pure loop's,
@@ -100,6 +101,7 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
     let gemm = Gemm {
         candle: super::roofline::gemm_gflops(&spec, rows, 2.0)?,
         host: super::roofline::host_gemm_gflops(&spec, rows, 2.0),
+        host_beside_envs: host_gemm_beside_envs(&cfg, &spec, rows, 2.0)?,
     };
     let pure_all = pures.iter().skip(1).fold(pures[0], |a, b| a.merged(b));
     let pure = pure_all.steps_per_s();
@@ -134,7 +136,7 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
         "windows": windows,
         "profile": profile(summary),
         "roofline": roofline(&costs["profile"], &spec, rows, &gemm),
-        "per_env_step": per_env_step(&costs, &pure_all, super::roofline::update_flops_per_sample_epoch(&spec), gemm.candle.max(gemm.host)),
+        "per_env_step": per_env_step(&costs, &pure_all, super::roofline::update_flops_per_sample_epoch(&spec), &gemm),
     });
     if let Some(ppo) = baseline {
         v["ppo_env_steps_per_s"] = json!(ppo);
@@ -214,9 +216,9 @@ fn step_costs(cpu_s: f64, counts: &ThreadCounts, env_steps: f64) -> Value {
 /// summed) against the pure loop's (all its windows), and what `ratio` would be if one part
 /// cost what it does in isolation:
 /// `ratio ≈ pure / (actors + learner + rest)` (all in CPU µs per step, the machine's cores
-/// fully used), with the learner at its roofline (the update's FLOPs at the bare GEMM rate)
-/// or the actors at the pure loop's cost.
-fn per_env_step(summary: &Value, pure: &PureRun, flops_per_sample_epoch: f64, roofline_gflops: f64) -> Value {
+/// fully used), with the learner at its roofline (the update's FLOPs at the bare GEMM rate,
+/// alone or beside the pure-env threads) or the actors at the pure loop's cost.
+fn per_env_step(summary: &Value, pure: &PureRun, flops_per_sample_epoch: f64, gemm: &Gemm) -> Value {
     let actors = summary["actors"].as_array().map(Vec::as_slice).unwrap_or_default();
     let steps = actors.iter().filter_map(|a| a["env_steps"].as_u64()).sum::<u64>() as f64;
     let actor_cpu: f64 = actors.iter().filter_map(|a| a["cpu_s"].as_f64()).sum();
@@ -228,7 +230,8 @@ fn per_env_step(summary: &Value, pure: &PureRun, flops_per_sample_epoch: f64, ro
     let (a, l, r) = (us(actor_cpu), us(learner_cpu), us(rest_cpu));
     let profile = &summary["profile"];
     let sample_epochs = profile["sample_epochs"].as_f64().unwrap_or(0.0);
-    let roofline_us = sample_epochs * flops_per_sample_epoch / (roofline_gflops * 1e9).max(1e-9) / steps.max(1.0) * 1e6;
+    let at = |gflops: f64| sample_epochs * flops_per_sample_epoch / (gflops * 1e9).max(1e-9) / steps.max(1.0) * 1e6;
+    let (roofline_us, loaded_us) = (at(gemm.peak()), at(gemm.host_beside_envs));
     // The learner's CPU µs per step by phase of its updates, and outside them (waiting,
     // scoring with D, publishing, reporting).
     let mut phases = serde_json::Map::new();
@@ -245,8 +248,10 @@ fn per_env_step(summary: &Value, pure: &PureRun, flops_per_sample_epoch: f64, ro
         "learner_cpu_us_by_phase": phases,
         "rest_cpu_us": r,
         "learner_at_roofline_us": roofline_us,
+        "learner_at_roofline_beside_envs_us": loaded_us,
         "ratio_model": pure_us / (a + l + r),
         "ratio_if_learner_at_roofline": pure_us / (a + roofline_us + r),
+        "ratio_if_learner_at_roofline_beside_envs": pure_us / (a + loaded_us + r),
         "ratio_if_actors_as_pure": pure_us / (pure_us + l + r),
     })
 }
@@ -271,12 +276,35 @@ fn sum_numbers(a: &Value, b: &Value) -> Value {
     }
 }
 
-/// GFLOP/s of bare matrix-product loops on the update's shapes, measured in the same run.
+/// GFLOP per CPU second of bare matrix-product loops on the update's shapes, measured in the
+/// same run.
 struct Gemm {
-    /// candle's matmul.
+    /// candle's matmul, alone on the machine.
     candle: f64,
-    /// The learner's own kernels (`trgail_nets::gemm`).
+    /// The learner's own kernels (`trgail_nets::gemm`), alone on the machine.
     host: f64,
+    /// The learner's own kernels while the pure-env threads step beside them: the machine as
+    /// the learner has it in a run (its cores shared, its caches refilled by MuJoCo after
+    /// every switch).
+    host_beside_envs: f64,
+}
+
+impl Gemm {
+    /// The roofline: the faster of the two loops alone.
+    fn peak(&self) -> f64 {
+        self.candle.max(self.host).max(1e-9)
+    }
+}
+
+/// [`super::roofline::host_gemm_gflops`] on this thread while [`pure_env_run`] steps the
+/// actors' envs on as many threads as a run has actors, for `seconds`.
+fn host_gemm_beside_envs(cfg: &TrainConfig, spec: &NetSpec, rows: usize, seconds: f64) -> anyhow::Result<f64> {
+    std::thread::scope(|s| {
+        let envs = s.spawn(|| pure_env_run(cfg, seconds));
+        let gflops = super::roofline::host_gemm_gflops(spec, rows, seconds);
+        envs.join().map_err(|_| anyhow::anyhow!("the pure-env threads beside the GEMM loop panicked"))??;
+        Ok(gflops)
+    })
 }
 
 /// The update's throughput against bare GEMM loops on the same shapes: the faster of the two
@@ -286,7 +314,7 @@ fn roofline(learner: &Value, spec: &NetSpec, rows: usize, gemm: &Gemm) -> Value 
     let fb = |t: &Value| t["forward_s"].as_f64().unwrap_or(0.0) + t["backward_s"].as_f64().unwrap_or(0.0);
     let sample_epochs = f("sample_epochs");
     let flops = sample_epochs * super::roofline::update_flops_per_sample_epoch(spec);
-    let peak = gemm.candle.max(gemm.host).max(1e-9);
+    let peak = gemm.peak();
     // The learner thread's CPU seconds: the GEMM loops run alone on a core, while the
     // update's wall time also holds the time the actors had the core.
     let (cpu, wall) = (f("update_cpu_s"), f("update_s"));
@@ -302,6 +330,8 @@ fn roofline(learner: &Value, spec: &NetSpec, rows: usize, gemm: &Gemm) -> Value 
         "forward_backward_gflops_wall": flops / fb(&learner["update"]).max(1e-9) / 1e9,
         "gemm_gflops": gemm.candle,
         "host_gemm_gflops": gemm.host,
+        "host_gemm_gflops_beside_envs": gemm.host_beside_envs,
+        "update_fraction_of_gemm_beside_envs": update_gflops / gemm.host_beside_envs.max(1e-9),
         "host_gemm_isa": trgail_nets::gemm::Isa::detect().name(),
         "roofline_gflops": peak,
         "update_fraction_of_gemm": update_gflops / peak,

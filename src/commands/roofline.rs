@@ -7,6 +7,7 @@
 use candle_core::{Device, Tensor};
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
+use crate::run::cpu::ThreadStart;
 use trgail_nets::gemm::{gemm, padded, vector_cols, RowMajor, Strided};
 use trgail_proto::NetSpec;
 
@@ -75,10 +76,12 @@ pub fn gemm_gflops(spec: &NetSpec, rows: usize, seconds: f64) -> candle_core::Re
     Ok(per_round * rounds as f64 / start.elapsed().as_secs_f64() / 1e9)
 }
 
-/// GFLOP/s of [`trgail_nets::gemm`] doing the same products as [`gemm_gflops`] in the
-/// learner's layouts (forward `X · Wᵀ` with `Wᵀ` stored and padded to whole vectors, `∂Y · W`,
-/// `∂Yᵀ · X`; each computing the columns the learner computes, [`vector_cols`]), looped for
-/// about `seconds`; FLOPs counted as there, without the padding.
+/// GFLOP per CPU second of [`trgail_nets::gemm`] doing the same products as
+/// [`gemm_gflops`] in the learner's layouts (forward `X · Wᵀ` with `Wᵀ` stored and padded to
+/// whole vectors, `∂Y · W`, `∂Yᵀ · X`; each computing the columns the learner computes,
+/// [`vector_cols`]), looped for about `seconds` of wall time; FLOPs counted as there, without
+/// the padding. Per CPU second of the looping thread (as the learner's update is measured),
+/// so the figure also holds when other threads share the cores: alone it is the wall rate.
 pub fn host_gemm_gflops(spec: &NetSpec, rows: usize, seconds: f64) -> f64 {
     let mut rng = rand::rngs::StdRng::seed_from_u64(1);
     let mut r = |n: usize| -> Vec<f32> { (0..n).map(|_| rng.random_range(-1.0..1.0)).collect() };
@@ -94,7 +97,7 @@ pub fn host_gemm_gflops(spec: &NetSpec, rows: usize, seconds: f64) -> f64 {
     let mut out = vec![0.0f32; rows * ops.iter().map(|o| padded(o.0).max(padded(o.1))).max().unwrap_or(0)];
     let mut dw = vec![0.0f32; ops.iter().map(|o| o.1 * padded(o.0)).max().unwrap_or(0)];
     let per_round = update_flops_per_sample_epoch(spec) * rows as f64;
-    let start = Instant::now();
+    let (start, cpu) = (Instant::now(), ThreadStart::now());
     let mut rounds = 0u64;
     while rounds == 0 || start.elapsed().as_secs_f64() < seconds {
         for (i, o, first, x, wt, w, dy) in &ops {
@@ -108,7 +111,7 @@ pub fn host_gemm_gflops(spec: &NetSpec, rows: usize, seconds: f64) -> f64 {
         }
         rounds += 1;
     }
-    per_round * rounds as f64 / start.elapsed().as_secs_f64() / 1e9
+    per_round * rounds as f64 / cpu.elapsed().0.max(1e-9) / 1e9
 }
 
 #[cfg(test)]
