@@ -62,6 +62,12 @@ variants=(
   # 20M-step Thrower GAIL run the policy's entropy only started to fall while the rate was
   # still high, where a 5M run has annealed it to a fifth by 4M.
   "const-lr|--anneal-lr false"
+  # A wider discriminator: what GAIL must reward on Thrower is the aim, a relation between the
+  # goal's position in the observation and the action, which a 64-64 D under a gradient
+  # penalty of 10 may be too smooth to represent (it stays near chance, accuracy ~0.6 on
+  # agent rows). The paper authors' code uses 100-100.
+  "d256|--disc-hidden 256,256"
+  "d256-const-lr|--disc-hidden 256,256 --anneal-lr false"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"

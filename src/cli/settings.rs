@@ -218,6 +218,8 @@ pub struct DiscArgs {
     pub disc_publish_every: Option<u64>,
     #[arg(long, value_name = "INPUTS", help = h("What the discriminator reads: obs-action (D(s, a), GAIL's) or obs (D(s), the observation alone).", "disc.inputs"))]
     pub disc_inputs: Option<DiscInputs>,
+    #[arg(long, value_name = "W,W", value_delimiter = ',', help = h("Discriminator hidden-layer widths, comma-separated (e.g. 128,128).", "disc.hidden"))]
+    pub disc_hidden: Option<Vec<usize>>,
 }
 
 impl DiscArgs {
@@ -234,6 +236,7 @@ impl DiscArgs {
         set(&mut d.entropy_bonus, &self.disc_entropy);
         set(&mut d.publish_every, &self.disc_publish_every);
         set(&mut d.inputs, &self.disc_inputs);
+        set(&mut d.hidden, &self.disc_hidden);
     }
 }
 
@@ -283,7 +286,7 @@ mod tests {
     }
 
     #[test]
-    fn the_learning_rate_schedule_and_the_discriminator_inputs_are_flags() {
+    fn the_learning_rate_schedule_and_the_discriminator_inputs_and_widths_are_flags() {
         use clap::Parser;
         #[derive(Parser)]
         struct Cli {
@@ -292,12 +295,14 @@ mod tests {
             #[command(flatten)]
             disc: DiscArgs,
         }
-        let cli = Cli::try_parse_from(["t", "--anneal-lr", "false", "--disc-inputs", "obs"]).unwrap();
+        let cli = Cli::try_parse_from(["t", "--anneal-lr", "false", "--disc-inputs", "obs", "--disc-hidden", "128,96"]).unwrap();
         let mut c = TrainConfig::default();
         cli.algo.apply(&mut c);
         cli.disc.apply(&mut c);
         assert!(!c.ppo.anneal_lr);
         assert_eq!(c.disc.inputs, DiscInputs::Obs);
+        assert_eq!(c.disc.hidden, [128, 96]);
         assert!(Cli::try_parse_from(["t", "--disc-inputs", "action"]).is_err());
+        assert!(Cli::try_parse_from(["t", "--disc-hidden", "64,x"]).is_err());
     }
 }
