@@ -68,6 +68,9 @@ variants=(
   # agent rows). The paper authors' code uses 100-100.
   "d256|--disc-hidden 256,256"
   "d256-const-lr|--disc-hidden 256,256 --anneal-lr false"
+  # The other way: every sharper D tried on Thrower GAIL (penalty 1 or 0, 4x the D steps, a
+  # wider D) scored below the default's penalty of 10, so a stronger penalty, a flatter D.
+  "gp50|--grad-penalty 50"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"
