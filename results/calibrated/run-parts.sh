@@ -51,5 +51,6 @@ case $part in
   35|all) run --tasks thrower --trajectories 1,5,10 --algos trgail:paper-weighting,trgail:adaptive --seeds 3 ;;&
   36|all) run_20m --trajectories 15 --algos gail --seed-list 0 ;;&
   37|all) run_20m --trajectories 15 --algos trgail --seed-list 0 ;;&
+  38|all) run_20m --trajectories 15 --algos gail --seed-list 1 ;;&
   *) ;;
 esac
