@@ -61,23 +61,44 @@ pub fn check_fragments(
     Ok(total)
 }
 
-/// successor obs: [steps * n_envs, obs_dim] raw, row `t * n_envs + e` =
-/// [`RolloutFragment::successor_obs`]`(t, e)` (the final observation where the step ended an
-/// episode). Appended to `out`.
-pub fn push_successor_obs(
+/// Where V(s') of a transition comes from: V of another transition's observation (most
+/// steps: the next step's, in the batch already), or of one of the rows that are no
+/// transition's observation — the final observation where a step ended an episode, the
+/// fragment's `next_obs` at its last step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Successor {
+    /// Row of the batch's observations.
+    Row(usize),
+    /// Row of the extra successor observations.
+    Extra(usize),
+}
+
+/// The successors of fragment `index`'s transitions, whose observations are rows `first..` of
+/// the batch, row `t * n_envs + e` for step `(t, e)` (see
+/// [`RolloutFragment::successor_obs`]): one [`Successor`] per transition pushed onto
+/// `succ`, and the raw successor observations that are no transition's appended to `extra`
+/// (their count so far numbering them).
+pub fn push_successors(
     f: &RolloutFragment,
     index: usize,
-    out: &mut Vec<f32>,
+    first: usize,
+    extra: &mut Vec<f32>,
+    succ: &mut Vec<Successor>,
 ) -> Result<(), LearnerError> {
-    for t in 0..f.steps as usize {
-        for e in 0..f.n_envs as usize {
-            let row = f
-                .successor_obs(t, e)
-                .ok_or_else(|| LearnerError::Fragment {
-                    index,
-                    reason: format!("no successor observation for step ({t}, {e})"),
-                })?;
-            out.extend_from_slice(row);
+    let (steps, n_envs, od) = (f.steps as usize, f.n_envs as usize, f.obs_dim as usize);
+    for t in 0..steps {
+        for e in 0..n_envs {
+            let flat = t * n_envs + e;
+            if t + 1 < steps && !f.is_done(flat) {
+                succ.push(Successor::Row(first + flat + n_envs));
+                continue;
+            }
+            let row = f.successor_obs(t, e).ok_or_else(|| LearnerError::Fragment {
+                index,
+                reason: format!("no successor observation for step ({t}, {e})"),
+            })?;
+            succ.push(Successor::Extra(extra.len() / od.max(1)));
+            extra.extend_from_slice(row);
         }
     }
     Ok(())
@@ -133,27 +154,35 @@ impl BatchPrep<'_> {
         scaler: &mut RewardScaler,
     ) -> Result<Batch, LearnerError> {
         let (od, ad) = (self.spec.obs_dim as usize, self.spec.act_dim as usize);
-        // Rows 0..n: normalized obs; rows n..2n: normalized successor obs.
-        let mut x = vec![0.0f32; 2 * n * od];
+        // Rows 0..n: normalized obs; then the normalized successor obs that are no
+        // transition's obs (V(s') of the rest is V of the next step's row: the same input,
+        // so the same bits, for half the value passes).
+        let mut x = vec![0.0f32; n * od];
         let (mut actions, mut logp) = (Vec::with_capacity(n * ad), Vec::with_capacity(n));
-        let mut succ = Vec::with_capacity(n * od);
+        let (mut extra, mut succ) = (Vec::new(), Vec::with_capacity(n));
         let mut offset = 0;
         for (i, f) in fragments.iter().enumerate() {
             let len = f.transitions() * od;
             self.obs_norm
                 .normalize(&f.obs, &mut x[offset..offset + len]);
-            succ.clear();
-            push_successor_obs(f, i, &mut succ)?;
-            self.obs_norm
-                .normalize(&succ, &mut x[n * od + offset..n * od + offset + len]);
+            push_successors(f, i, offset / od.max(1), &mut extra, &mut succ)?;
             actions.extend_from_slice(&f.action);
             logp.extend_from_slice(&f.logp);
             offset += len;
         }
+        x.resize(n * od + extra.len(), 0.0);
+        self.obs_norm.normalize(&extra, &mut x[n * od..]);
         let v_all = self.nets.values_of(self.adam, &x);
         x.truncate(n * od);
         let obs = x;
-        let (values, next_values) = v_all.split_at(n);
+        let values = &v_all[..n];
+        let next_values: Vec<f32> = succ
+            .iter()
+            .map(|s| match *s {
+                Successor::Row(r) => v_all[r],
+                Successor::Extra(j) => v_all[n + j],
+            })
+            .collect();
 
         let (mut advantages, mut returns) = (Vec::with_capacity(n), Vec::with_capacity(n));
         let mut at = 0;
@@ -248,6 +277,54 @@ pub fn explained_variance(pred: &[f32], target: &[f32]) -> f64 {
 mod tests {
     use super::*;
     use rand::SeedableRng;
+
+    /// Two envs, two steps; env 1's first step ended an episode (final obs 11).
+    fn two_by_two() -> RolloutFragment {
+        RolloutFragment {
+            header: trgail_proto::Header::new("r", "a", 0),
+            policy_version: 3,
+            n_envs: 2,
+            steps: 2,
+            obs_dim: 1,
+            act_dim: 1,
+            obs: vec![0.0, 10.0, 1.0, 20.0],
+            action: vec![0.5, 1.5, 2.5, 3.5],
+            logp: vec![-1.0; 4],
+            task_reward: vec![0.0; 4],
+            dense_reward: vec![0.0; 4],
+            terminated: vec![false; 4],
+            truncated: vec![false, true, false, false],
+            final_obs_index: vec![1],
+            final_obs: vec![11.0],
+            next_obs: vec![2.0, 21.0],
+        }
+    }
+
+    #[test]
+    fn successors_are_the_next_rows_or_extra_rows_with_the_same_observations() {
+        let f = two_by_two();
+        let (mut extra, mut succ) = (vec![7.0], vec![Successor::Row(0)]);
+        push_successors(&f, 0, 5, &mut extra, &mut succ).unwrap();
+        // Step (0, 0) goes on to row (1, 0) of the batch (5 + 2); (0, 1) ended an episode;
+        // the last step's successors are `next_obs`. Rows already there are kept and counted.
+        assert_eq!(succ[1..], [Successor::Row(7), Successor::Extra(1), Successor::Extra(2), Successor::Extra(3)]);
+        assert_eq!(extra, [7.0, 11.0, 2.0, 21.0]);
+        // Every transition's successor row holds what `successor_obs` gives.
+        let batch_obs = [[0.0f32; 5].as_slice(), &f.obs].concat();
+        for (flat, s) in succ[1..].iter().enumerate() {
+            let got = match *s {
+                Successor::Row(r) => batch_obs[r],
+                Successor::Extra(j) => extra[j],
+            };
+            assert_eq!(Some(&[got][..]), f.successor_obs(flat / 2, flat % 2), "{flat}");
+        }
+        // A done step without its final observation is an error naming the fragment.
+        let mut bad = f.clone();
+        bad.final_obs_index.clear();
+        bad.final_obs.clear();
+        let err = push_successors(&bad, 4, 0, &mut Vec::new(), &mut Vec::new()).unwrap_err();
+        assert!(err.to_string().contains("4") && err.to_string().contains("(0, 1)"), "{err}");
+    }
 
     #[test]
     fn gathered_rows_follow_the_permutation() {
