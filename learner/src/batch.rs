@@ -278,52 +278,43 @@ mod tests {
     use super::*;
     use rand::SeedableRng;
 
-    /// Two envs, two steps; env 1's first step ended an episode (final obs 11).
-    fn two_by_two() -> RolloutFragment {
-        RolloutFragment {
-            header: trgail_proto::Header::new("r", "a", 0),
-            policy_version: 3,
-            n_envs: 2,
-            steps: 2,
-            obs_dim: 1,
-            act_dim: 1,
-            obs: vec![0.0, 10.0, 1.0, 20.0],
-            action: vec![0.5, 1.5, 2.5, 3.5],
-            logp: vec![-1.0; 4],
-            task_reward: vec![0.0; 4],
-            dense_reward: vec![0.0; 4],
-            terminated: vec![false; 4],
-            truncated: vec![false, true, false, false],
-            final_obs_index: vec![1],
-            final_obs: vec![11.0],
-            next_obs: vec![2.0, 21.0],
-        }
-    }
-
+    /// Over random fragments (episodes ending anywhere), placed after other rows of a batch:
+    /// every transition's successor is the row that holds what `successor_obs` gives, the next
+    /// step's row wherever the step goes on, and an extra row only otherwise.
     #[test]
     fn successors_are_the_next_rows_or_extra_rows_with_the_same_observations() {
-        let f = two_by_two();
-        let (mut extra, mut succ) = (vec![7.0], vec![Successor::Row(0)]);
-        push_successors(&f, 0, 5, &mut extra, &mut succ).unwrap();
-        // Step (0, 0) goes on to row (1, 0) of the batch (5 + 2); (0, 1) ended an episode;
-        // the last step's successors are `next_obs`. Rows already there are kept and counted.
-        assert_eq!(succ[1..], [Successor::Row(7), Successor::Extra(1), Successor::Extra(2), Successor::Extra(3)]);
-        assert_eq!(extra, [7.0, 11.0, 2.0, 21.0]);
-        // Every transition's successor row holds what `successor_obs` gives.
-        let batch_obs = [[0.0f32; 5].as_slice(), &f.obs].concat();
-        for (flat, s) in succ[1..].iter().enumerate() {
-            let got = match *s {
-                Successor::Row(r) => batch_obs[r],
-                Successor::Extra(j) => extra[j],
-            };
-            assert_eq!(Some(&[got][..]), f.successor_obs(flat / 2, flat % 2), "{flat}");
+        use trgail_proto::FragmentDims;
+        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+        for _ in 0..50 {
+            let dims = FragmentDims::random(&mut rng);
+            let f = RolloutFragment::random(&mut rng, dims);
+            let (od, n_envs, first) = (f.obs_dim as usize, f.n_envs as usize, 3);
+            let (mut extra, mut succ) = (vec![0.5; od], vec![Successor::Row(0)]);
+            push_successors(&f, 0, first, &mut extra, &mut succ).unwrap();
+            assert_eq!(succ.len(), 1 + f.transitions());
+            let batch_obs = [vec![0.0; first * od], f.obs.clone()].concat();
+            for (flat, s) in succ[1..].iter().enumerate() {
+                let (t, e) = (flat / n_envs, flat % n_envs);
+                let row = match *s {
+                    Successor::Row(r) => {
+                        assert_eq!(r, first + flat + n_envs, "({t}, {e}) goes on to the next step's row");
+                        &batch_obs[r * od..(r + 1) * od]
+                    }
+                    Successor::Extra(j) => {
+                        assert!(j >= 1 && (f.is_done(flat) || t + 1 == f.steps as usize), "({t}, {e})");
+                        &extra[j * od..(j + 1) * od]
+                    }
+                };
+                assert_eq!(Some(row), f.successor_obs(t, e), "({t}, {e})");
+            }
         }
-        // A done step without its final observation is an error naming the fragment.
-        let mut bad = f.clone();
-        bad.final_obs_index.clear();
-        bad.final_obs.clear();
+        // A fragment whose successor is missing (next_obs cut short) is an error naming it.
+        let mut bad = RolloutFragment::random(&mut rng, FragmentDims { n_envs: 2, steps: 2, obs_dim: 3, act_dim: 1 });
+        (bad.terminated, bad.truncated) = (vec![false; 4], vec![false; 4]);
+        (bad.final_obs_index, bad.final_obs) = (Vec::new(), Vec::new());
+        bad.next_obs.truncate(3);
         let err = push_successors(&bad, 4, 0, &mut Vec::new(), &mut Vec::new()).unwrap_err();
-        assert!(err.to_string().contains("4") && err.to_string().contains("(0, 1)"), "{err}");
+        assert!(err.to_string().contains('4') && err.to_string().contains("(1, 1)"), "{err}");
     }
 
     #[test]
