@@ -210,7 +210,20 @@ fn help_defaults(role: &str) -> Vec<(String, String)> {
     let mut rest = text.as_str();
     while let Some(i) = rest.find("[config ") {
         rest = &rest[i + "[config ".len()..];
-        let end = rest.find(']').expect("a closed bracket");
+        // The bracket that closes "[config": a default may be an array ("[64, 64]").
+        let mut depth = 1;
+        let end = rest
+            .char_indices()
+            .find(|&(_, c)| {
+                depth += match c {
+                    '[' => 1,
+                    ']' => -1,
+                    _ => 0,
+                };
+                depth == 0
+            })
+            .map(|(i, _)| i)
+            .expect("a closed bracket");
         let (key, default) = rest[..end].split_once("; default: ").expect("key; default: value");
         found.push((key.to_string(), default.to_string()));
         rest = &rest[end..];
