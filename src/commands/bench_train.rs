@@ -276,8 +276,9 @@ fn sum_numbers(a: &Value, b: &Value) -> Value {
     }
 }
 
-/// GFLOP per CPU second of bare matrix-product loops on the update's shapes, measured in the
-/// same run.
+/// GFLOP/s of bare matrix-product loops on the update's shapes, measured in the same run:
+/// candle's per wall second (it runs alone, so that is its thread's CPU second too), the
+/// learner's kernels per CPU second of their thread.
 struct Gemm {
     /// candle's matmul, alone on the machine.
     candle: f64,
