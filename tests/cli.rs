@@ -120,6 +120,17 @@ fn bench_train_accounts_every_role_per_env_step() {
     assert!(loaded > 0.0 && loaded.is_finite(), "{p}");
     let at_loaded = p["ratio_if_learner_at_roofline_beside_envs"].as_f64().unwrap();
     assert!((at_loaded - pure_us / (actors + loaded + rest)).abs() < 1e-9 * at_loaded, "{p}");
+    // The floor: the products plus the bare loop of the element-wise work, alone and beside
+    // the envs; above the products alone, and the ratio the learner would give there.
+    for (floor, products, ratio) in [
+        ("learner_at_floor_us", roofline, "ratio_if_learner_at_floor"),
+        ("learner_at_floor_beside_envs_us", loaded, "ratio_if_learner_at_floor_beside_envs"),
+    ] {
+        let f = p[floor].as_f64().unwrap();
+        assert!(f > products && f.is_finite(), "{floor}: {p}");
+        let at = p[ratio].as_f64().unwrap();
+        assert!((at - pure_us / (actors + f + rest)).abs() < 1e-9 * at, "{ratio}: {p}");
+    }
     // The learner's CPU by phase of its updates and outside them: nearly all of its CPU.
     let phases = p["learner_cpu_us_by_phase"].as_object().unwrap();
     for k in ["prep", "shuffle", "forward", "backward", "optimizer", "outside_updates"] {

@@ -98,10 +98,13 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
     // The roofline last, once every window's threads have stopped.
     let spec = NetSpec { obs_dim: OBS_DIM as u32, act_dim: ACT_DIM as u32, hidden: cfg.ppo.hidden.clone(), ..NetSpec::default() };
     let rows = cfg.samples_per_update().div_ceil(cfg.ppo.num_minibatches.max(1));
+    let (host_beside_envs, elementwise_beside_envs_s) = host_loops_beside_envs(&cfg, &spec, rows, 2.0)?;
     let gemm = Gemm {
         candle: super::roofline::gemm_gflops(&spec, rows, 2.0)?,
         host: super::roofline::host_gemm_gflops(&spec, rows, 2.0),
-        host_beside_envs: host_gemm_beside_envs(&cfg, &spec, rows, 2.0)?,
+        host_beside_envs,
+        elementwise_s: super::roofline::host_elementwise_s(&spec, rows, 1.0)?,
+        elementwise_beside_envs_s,
     };
     let pure_all = pures.iter().skip(1).fold(pures[0], |a, b| a.merged(b));
     let pure = pure_all.steps_per_s();
@@ -136,7 +139,7 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
         "windows": windows,
         "profile": profile(summary),
         "roofline": roofline(&costs["profile"], &spec, rows, &gemm),
-        "per_env_step": per_env_step(&costs, &pure_all, super::roofline::update_flops_per_sample_epoch(&spec), &gemm),
+        "per_env_step": per_env_step(&costs, &pure_all, super::roofline::update_flops_per_sample_epoch(&spec), rows, &gemm),
     });
     if let Some(ppo) = baseline {
         v["ppo_env_steps_per_s"] = json!(ppo);
@@ -217,8 +220,9 @@ fn step_costs(cpu_s: f64, counts: &ThreadCounts, env_steps: f64) -> Value {
 /// cost what it does in isolation:
 /// `ratio ≈ pure / (actors + learner + rest)` (all in CPU µs per step, the machine's cores
 /// fully used), with the learner at its roofline (the update's FLOPs at the bare GEMM rate,
-/// alone or beside the pure-env threads) or the actors at the pure loop's cost.
-fn per_env_step(summary: &Value, pure: &PureRun, flops_per_sample_epoch: f64, gemm: &Gemm) -> Value {
+/// alone or beside the pure-env threads), at its floor (the roofline plus the bare loop of its
+/// element-wise work, per minibatch step of `rows` rows) or the actors at the pure loop's cost.
+fn per_env_step(summary: &Value, pure: &PureRun, flops_per_sample_epoch: f64, rows: usize, gemm: &Gemm) -> Value {
     let actors = summary["actors"].as_array().map(Vec::as_slice).unwrap_or_default();
     let steps = actors.iter().filter_map(|a| a["env_steps"].as_u64()).sum::<u64>() as f64;
     let actor_cpu: f64 = actors.iter().filter_map(|a| a["cpu_s"].as_f64()).sum();
@@ -232,6 +236,9 @@ fn per_env_step(summary: &Value, pure: &PureRun, flops_per_sample_epoch: f64, ge
     let sample_epochs = profile["sample_epochs"].as_f64().unwrap_or(0.0);
     let at = |gflops: f64| sample_epochs * flops_per_sample_epoch / (gflops * 1e9).max(1e-9) / steps.max(1.0) * 1e6;
     let (roofline_us, loaded_us) = (at(gemm.peak()), at(gemm.host_beside_envs));
+    // Minibatch steps per env step, each with one pass of the element-wise loop.
+    let per_step = |s: f64| sample_epochs / rows.max(1) as f64 * s / steps.max(1.0) * 1e6;
+    let (floor_us, floor_loaded_us) = (roofline_us + per_step(gemm.elementwise_s), loaded_us + per_step(gemm.elementwise_beside_envs_s));
     // The learner's CPU µs per step by phase of its updates, and outside them (waiting,
     // scoring with D, publishing, reporting).
     let mut phases = serde_json::Map::new();
@@ -249,9 +256,13 @@ fn per_env_step(summary: &Value, pure: &PureRun, flops_per_sample_epoch: f64, ge
         "rest_cpu_us": r,
         "learner_at_roofline_us": roofline_us,
         "learner_at_roofline_beside_envs_us": loaded_us,
+        "learner_at_floor_us": floor_us,
+        "learner_at_floor_beside_envs_us": floor_loaded_us,
         "ratio_model": pure_us / (a + l + r),
         "ratio_if_learner_at_roofline": pure_us / (a + roofline_us + r),
         "ratio_if_learner_at_roofline_beside_envs": pure_us / (a + loaded_us + r),
+        "ratio_if_learner_at_floor": pure_us / (a + floor_us + r),
+        "ratio_if_learner_at_floor_beside_envs": pure_us / (a + floor_loaded_us + r),
         "ratio_if_actors_as_pure": pure_us / (pure_us + l + r),
     })
 }
@@ -288,6 +299,11 @@ struct Gemm {
     /// the learner has it in a run (its cores shared, its caches refilled by MuJoCo after
     /// every switch).
     host_beside_envs: f64,
+    /// CPU seconds of one minibatch step's element-wise work looped alone
+    /// ([`super::roofline::host_elementwise_s`]).
+    elementwise_s: f64,
+    /// The same loop beside the pure-env threads.
+    elementwise_beside_envs_s: f64,
 }
 
 impl Gemm {
@@ -297,14 +313,16 @@ impl Gemm {
     }
 }
 
-/// [`super::roofline::host_gemm_gflops`] on this thread while [`pure_env_run`] steps the
-/// actors' envs on as many threads as a run has actors, for `seconds`.
-fn host_gemm_beside_envs(cfg: &TrainConfig, spec: &NetSpec, rows: usize, seconds: f64) -> anyhow::Result<f64> {
+/// [`super::roofline::host_gemm_gflops`] (for `seconds`), then
+/// [`super::roofline::host_elementwise_s`] (for half as long), on this thread while
+/// [`pure_env_run`] steps the actors' envs on as many threads as a run has actors.
+fn host_loops_beside_envs(cfg: &TrainConfig, spec: &NetSpec, rows: usize, seconds: f64) -> anyhow::Result<(f64, f64)> {
     std::thread::scope(|s| {
-        let envs = s.spawn(|| pure_env_run(cfg, seconds));
+        let envs = s.spawn(|| pure_env_run(cfg, 1.5 * seconds));
         let gflops = super::roofline::host_gemm_gflops(spec, rows, seconds);
-        envs.join().map_err(|_| anyhow::anyhow!("the pure-env threads beside the GEMM loop panicked"))??;
-        Ok(gflops)
+        let elementwise = super::roofline::host_elementwise_s(spec, rows, 0.5 * seconds);
+        envs.join().map_err(|_| anyhow::anyhow!("the pure-env threads beside the host loops panicked"))??;
+        Ok((gflops, elementwise?))
     })
 }
 

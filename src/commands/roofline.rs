@@ -2,13 +2,16 @@
 //! sample and epoch, and how fast a bare loop of matrix products runs on exactly the update's
 //! shapes (one thread, as the learner runs) — candle's matmul and the learner's own
 //! register-blocked kernels ([`trgail_nets::gemm`]) — so the update's throughput can be read
-//! as a fraction of that limit.
+//! as a fraction of that limit; and how long a bare loop of the update's element-wise work
+//! takes ([`host_elementwise_s`]: the activations, their derivatives, the bias sums, Adam's
+//! step), so products and element-wise work together give the update's floor on this machine.
 
-use candle_core::{Device, Tensor};
+use candle_core::{Device, Tensor, Var};
 use rand::{Rng, SeedableRng};
 use std::time::Instant;
 use crate::run::cpu::ThreadStart;
-use trgail_nets::gemm::{gemm, padded, vector_cols, RowMajor, Strided};
+use trgail_nets::gemm::{column_sums, gemm, padded, vector_cols, RowMajor, Strided};
+use trgail_nets::{tanh_backward_in_place, tanh_into, Adam};
 use trgail_proto::NetSpec;
 
 /// The `(inputs, outputs)` of every linear layer of the policy and the value network.
@@ -114,6 +117,55 @@ pub fn host_gemm_gflops(spec: &NetSpec, rows: usize, seconds: f64) -> f64 {
     per_round * rounds as f64 / cpu.elapsed().0.max(1e-9) / 1e9
 }
 
+/// CPU seconds of one minibatch step's element-wise work on `rows` rows, looped for about
+/// `seconds` of wall time on this thread (per CPU second, as [`host_gemm_gflops`]): for both
+/// networks, tanh of every hidden unit and its derivative `g · (1 − y²)` (the same
+/// [`tanh_into`] and [`tanh_backward_in_place`] the learner runs), every layer's bias
+/// gradient ([`column_sums`]), then [`Adam::step_host`] on every parameter (the gradient
+/// norm, the clip and the moments). The loss, the Gaussian and the copies are left out:
+/// what is timed is work any implementation of the update must do per element.
+///
+/// # Errors
+///
+/// If the optimizer's variables cannot be made (candle).
+pub fn host_elementwise_s(spec: &NetSpec, rows: usize, seconds: f64) -> candle_core::Result<f64> {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(2);
+    let mut r = |n: usize, s: f32| -> Vec<f32> { (0..n).map(|_| rng.random_range(-s..s)).collect() };
+    // One set of buffers per hidden layer of each network: the pre-activation, its tanh, a
+    // gradient.
+    let widths = spec.hidden.iter().chain(&spec.hidden).map(|&h| padded(h as usize));
+    let mut bufs: Vec<_> = widths.map(|w| (r(rows * w, 3.0), vec![0.0f32; rows * w], r(rows * w, 1.0))).collect();
+    let heads: Vec<_> = layer_shapes(spec).into_iter().map(|(_, o)| (padded(o), o, r(rows * padded(o), 1.0))).collect();
+    let mut tensors = spec.policy_tensors();
+    tensors.extend(spec.value_tensors());
+    let vars = tensors
+        .into_iter()
+        .map(|(name, shape)| {
+            let n = shape.iter().product::<usize>();
+            Ok((name, Var::from_slice(&r(n, 0.1), shape.as_slice(), &Device::Cpu)?))
+        })
+        .collect::<candle_core::Result<Vec<_>>>()?;
+    let mut adam = Adam::new(vars, 1e-5).map_err(|e| candle_core::Error::Msg(e.to_string()))?;
+    let grads: Vec<Vec<f32>> = (0..adam.len()).map(|i| r(adam.value(i).len(), 0.01)).collect();
+    let mut bias_grad = vec![0.0f32; heads.iter().map(|h| h.1).max().unwrap_or(0)];
+    let (start, cpu) = (Instant::now(), ThreadStart::now());
+    let mut rounds = 0u64;
+    while rounds == 0 || start.elapsed().as_secs_f64() < seconds {
+        for (z, y, g) in &mut bufs {
+            tanh_into(z, y);
+            tanh_backward_in_place(g, y);
+        }
+        for (ld, o, d) in &heads {
+            column_sums(d, rows, *ld, &mut bias_grad[..*o]);
+        }
+        // A tiny rate: the weights stay where they started over any number of rounds.
+        adam.step_host(&grads, 1e-12, 0.5).map_err(|e| candle_core::Error::Msg(e.to_string()))?;
+        std::hint::black_box((&bufs, &bias_grad));
+        rounds += 1;
+    }
+    Ok(cpu.elapsed().0 / rounds as f64)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -129,5 +181,7 @@ mod tests {
         assert!(g.is_finite() && g > 0.0, "{g}");
         let h = host_gemm_gflops(&spec, 64, 0.01);
         assert!(h.is_finite() && h > 0.0, "{h}");
+        let e = host_elementwise_s(&spec, 64, 0.01).unwrap();
+        assert!(e.is_finite() && e > 0.0, "{e}");
     }
 }
