@@ -71,6 +71,10 @@ variants=(
   # The other way: every sharper D tried on Thrower GAIL (penalty 1 or 0, 4x the D steps, a
   # wider D) scored below the default's penalty of 10, so a stronger penalty, a flatter D.
   "gp50|--grad-penalty 50"
+  # The policy's pace: 4x the samples per PPO update (16,384: minibatches of 512, the same 10
+  # epochs x 32), so 4x fewer policy and D steps per env step; the paper authors' code takes
+  # ~80x fewer policy steps per sample than our default.
+  "batch16k|--steps-per-update 16384"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"
