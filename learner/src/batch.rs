@@ -6,6 +6,7 @@ use std::ops::Range;
 
 use rand::seq::SliceRandom;
 use rand::Rng;
+use trgail_nets::gemm::copy_short;
 use trgail_nets::{Adam, ObsNormalizer};
 use trgail_proto::NetSpec;
 use trgail_proto::{Message, RolloutFragment};
@@ -235,10 +236,10 @@ pub(crate) fn gather_rows(values: &[f32], width: usize, perm: &[u32]) -> Vec<f32
         // each (2 % of an update in a profile, for the four per-sample columns).
         return perm.iter().map(|&i| values[i as usize]).collect();
     }
-    let mut out = Vec::with_capacity(perm.len() * width);
-    for &i in perm {
+    let mut out = vec![0.0; perm.len() * width];
+    for (dst, &i) in out.chunks_exact_mut(width.max(1)).zip(perm) {
         let i = i as usize * width;
-        out.extend_from_slice(&values[i..i + width]);
+        copy_short(dst, &values[i..i + width]);
     }
     out
 }

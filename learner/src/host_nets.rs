@@ -9,7 +9,7 @@
 //! ∂L/∂μ, ∂L/∂log σ, ∂L/∂V ─ backward ─► every parameter's gradient, in Adam's order
 //! ```
 
-use trgail_nets::gemm::pad_rows;
+use trgail_nets::gemm::{copy_short, pad_rows, zeroed};
 use trgail_nets::{gaussian, with_layer_grads, Adam, HostMlp, LayerParams};
 use trgail_proto::NetSpec;
 
@@ -130,9 +130,9 @@ impl HostNets {
         let params = self.policy.params(adam);
         let so = self.policy.mlp.output_stride();
         let out = self.policy.mlp.forward(&params, &self.x, rows);
-        self.mean.clear();
-        for row in out.chunks_exact(so) {
-            self.mean.extend_from_slice(&row[..ad]);
+        zeroed(&mut self.mean, rows * ad);
+        for (mean, row) in self.mean.chunks_exact_mut(ad.max(1)).zip(out.chunks_exact(so)) {
+            copy_short(mean, &row[..ad]);
         }
         let params = self.value.params(adam);
         let so = self.value.mlp.output_stride();

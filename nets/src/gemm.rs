@@ -345,17 +345,47 @@ pub fn vector_cols(n: usize) -> usize {
 
 /// Lays `rows` out in `dst` `stride` apart (each row at the start of its slot, the rest of
 /// the slot 0): the padded layout [`gemm`] and [`HostMlp`](crate::HostMlp) work on. `dst`
-/// ends up `stride × rows` long.
+/// ends up `stride × rows` long. One fill of the whole buffer, then each row with
+/// [`copy_short`]: a minibatch's rows are a few floats each, and two C-library calls per row
+/// (a copy and a fill) cost more than the copying.
 ///
 /// # Panics
 ///
 /// If a row is longer than `stride`.
-pub fn pad_rows<'a>(rows: impl IntoIterator<Item = &'a [f32]>, stride: usize, dst: &mut Vec<f32>) {
-    dst.clear();
-    for row in rows {
+pub fn pad_rows<'a, I>(rows: I, stride: usize, dst: &mut Vec<f32>)
+where
+    I: IntoIterator<Item = &'a [f32]>,
+    I::IntoIter: ExactSizeIterator,
+{
+    let rows = rows.into_iter();
+    zeroed(dst, rows.len() * stride);
+    for (k, row) in rows.enumerate() {
         assert!(row.len() <= stride, "pad_rows: a row of {} is wider than the stride {stride}", row.len());
-        dst.extend_from_slice(row);
-        dst.resize(dst.len() + stride - row.len(), 0.0);
+        copy_short(&mut dst[k * stride..(k + 1) * stride], row);
+    }
+}
+
+/// `dst[..src.len()] = src` for a short `src` (a row of a few floats) in whole 8-float moves,
+/// then 4, 2 and 1: fixed-size moves the compiler writes inline, where a copy of a length
+/// only known at run time is a call into the C library's `memcpy`.
+///
+/// # Panics
+///
+/// If `dst` is shorter than `src`.
+#[inline]
+pub fn copy_short(dst: &mut [f32], src: &[f32]) {
+    let dst = &mut dst[..src.len()];
+    let (mut d8, mut s8) = (dst.chunks_exact_mut(8), src.chunks_exact(8));
+    for (d, s) in (&mut d8).zip(&mut s8) {
+        d.copy_from_slice(s);
+    }
+    let (d, s) = (d8.into_remainder(), s8.remainder());
+    let mut at = 0;
+    for w in [4, 2, 1] {
+        if s.len() - at >= w {
+            d[at..at + w].copy_from_slice(&s[at..at + w]);
+            at += w;
+        }
     }
 }
 
@@ -495,6 +525,24 @@ mod tests {
         let mut dst = vec![9.0; 7];
         pad_rows([&[1.0f32, 2.0][..], &[3.0][..]], 3, &mut dst);
         assert_eq!(dst, [1.0, 2.0, 0.0, 3.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn short_copies_of_every_length_copy_exactly_that_prefix() {
+        let src: Vec<f32> = (0..40).map(|i| i as f32 + 0.25).collect();
+        for n in 0..=40 {
+            let mut dst = vec![-1.0f32; 41];
+            copy_short(&mut dst, &src[..n]);
+            assert_eq!(&dst[..n], &src[..n], "length {n}");
+            assert!(dst[n..].iter().all(|&x| x == -1.0), "length {n}: wrote past the copy");
+        }
+    }
+
+    #[test]
+    #[should_panic(expected = "wider than the stride")]
+    fn a_row_wider_than_the_stride_is_a_bug() {
+        let mut dst = Vec::new();
+        pad_rows([&[1.0f32, 2.0, 3.0][..]], 2, &mut dst);
     }
 
     #[test]
