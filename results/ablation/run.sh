@@ -75,6 +75,11 @@ variants=(
   # epochs x 32), so 4x fewer policy and D steps per env step; the paper authors' code takes
   # ~80x fewer policy steps per sample than our default.
   "batch16k|--steps-per-update 16384"
+  # The policy's start and rate once more: log σ -0.5 (σ ≈ 0.61, the sampled expert's own
+  # noise is ~0.6-0.7 per joint; -1 explored too little), and a 3x learning rate held
+  # constant (a constant 3e-4 helped GAIL on Thrower by 14.5 points at 5M).
+  "logstd-0.5|--init-log-std -0.5"
+  "lr1e3-const|--lr 0.001 --anneal-lr false"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"
