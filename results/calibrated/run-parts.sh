@@ -52,5 +52,9 @@ case $part in
   36|all) run_20m --trajectories 15 --algos gail --seed-list 0 ;;&
   37|all) run_20m --trajectories 15 --algos trgail --seed-list 0 ;;&
   38|all) run_20m --trajectories 15 --algos gail --seed-list 1 ;;&
+  # The row beyond the paper that the issue welcomes: BC pretraining, then TRGAIL (Thrower at 5M).
+  39|all) run_5m --trajectories 15 --algos trgail+bc --seed-list 0 ;;&
+  40|all) run_5m --trajectories 15 --algos trgail+bc --seed-list 1 ;;&
+  41|all) run_5m --trajectories 15 --algos trgail+bc --seed-list 2 ;;&
   *) ;;
 esac

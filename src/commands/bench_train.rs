@@ -23,7 +23,8 @@
 //! role's CPU seconds against the process's. `roofline` sets the update's GFLOP/s against
 //! bare loops of the same matrix products (candle's matmul and the learner's own kernels),
 //! measured last in the same run, alone and again beside the pure-env threads (the cores
-//! shared as in a run: what a GEMM gets per CPU second there). `windows.steal_share` is the share of the machine's CPU
+//! shared as in a run: what a GEMM gets per CPU second there), and with a bare loop of the
+//! update's element-wise work on top, the learner's floor. `windows.steal_share` is the share of the machine's CPU
 //! time the hypervisor took in each window, in the order they ran (a shared VM's noise,
 //! named). `per_env_step` puts every role's CPU µs, instructions and
 //! cycles per env step (hardware counters where the machine has them) beside the pure loop's,
