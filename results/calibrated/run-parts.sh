@@ -56,5 +56,7 @@ case $part in
   39|all) run_5m --trajectories 15 --algos trgail+bc --seed-list 0 ;;&
   40|all) run_5m --trajectories 15 --algos trgail+bc --seed-list 1 ;;&
   41|all) run_5m --trajectories 15 --algos trgail+bc --seed-list 2 ;;&
+  42|all) run_5m --trajectories 5 --algos trgail+bc --seed-list 0 ;;&
+  43|all) run_5m --trajectories 1 --algos trgail+bc --seed-list 0 ;;&
   *) ;;
 esac
