@@ -127,15 +127,16 @@ pub fn host_gemm_gflops(spec: &NetSpec, rows: usize, seconds: f64) -> f64 {
 ///
 /// # Errors
 ///
-/// If the optimizer's variables cannot be made (candle).
-pub fn host_elementwise_s(spec: &NetSpec, rows: usize, seconds: f64) -> candle_core::Result<f64> {
+/// If the optimizer or its variables cannot be made.
+pub fn host_elementwise_s(spec: &NetSpec, rows: usize, seconds: f64) -> anyhow::Result<f64> {
     let mut rng = rand::rngs::StdRng::seed_from_u64(2);
     let mut r = |n: usize, s: f32| -> Vec<f32> { (0..n).map(|_| rng.random_range(-s..s)).collect() };
     // One set of buffers per hidden layer of each network: the pre-activation, its tanh, a
     // gradient.
     let widths = spec.hidden.iter().chain(&spec.hidden).map(|&h| padded(h as usize));
     let mut bufs: Vec<_> = widths.map(|w| (r(rows * w, 3.0), vec![0.0f32; rows * w], r(rows * w, 1.0))).collect();
-    let heads: Vec<_> = layer_shapes(spec).into_iter().map(|(_, o)| (padded(o), o, r(rows * padded(o), 1.0))).collect();
+    // Every layer's output gradient, `[rows × padded(out)]`, whose column sums are its bias's.
+    let layers: Vec<_> = layer_shapes(spec).into_iter().map(|(_, o)| (padded(o), o, r(rows * padded(o), 1.0))).collect();
     let mut tensors = spec.policy_tensors();
     tensors.extend(spec.value_tensors());
     let vars = tensors
@@ -145,9 +146,9 @@ pub fn host_elementwise_s(spec: &NetSpec, rows: usize, seconds: f64) -> candle_c
             Ok((name, Var::from_slice(&r(n, 0.1), shape.as_slice(), &Device::Cpu)?))
         })
         .collect::<candle_core::Result<Vec<_>>>()?;
-    let mut adam = Adam::new(vars, 1e-5).map_err(|e| candle_core::Error::Msg(e.to_string()))?;
+    let mut adam = Adam::new(vars, 1e-5)?;
     let grads: Vec<Vec<f32>> = (0..adam.len()).map(|i| r(adam.value(i).len(), 0.01)).collect();
-    let mut bias_grad = vec![0.0f32; heads.iter().map(|h| h.1).max().unwrap_or(0)];
+    let mut bias_grad = vec![0.0f32; layers.iter().map(|l| l.1).max().unwrap_or(0)];
     let (start, cpu) = (Instant::now(), ThreadStart::now());
     let mut rounds = 0u64;
     while rounds == 0 || start.elapsed().as_secs_f64() < seconds {
@@ -155,11 +156,11 @@ pub fn host_elementwise_s(spec: &NetSpec, rows: usize, seconds: f64) -> candle_c
             tanh_into(z, y);
             tanh_backward_in_place(g, y);
         }
-        for (ld, o, d) in &heads {
+        for (ld, o, d) in &layers {
             column_sums(d, rows, *ld, &mut bias_grad[..*o]);
         }
         // A tiny rate: the weights stay where they started over any number of rounds.
-        adam.step_host(&grads, 1e-12, 0.5).map_err(|e| candle_core::Error::Msg(e.to_string()))?;
+        adam.step_host(&grads, 1e-12, 0.5)?;
         std::hint::black_box((&bufs, &bias_grad));
         rounds += 1;
     }
