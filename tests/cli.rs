@@ -131,6 +131,16 @@ fn bench_train_accounts_every_role_per_env_step() {
         let at = p[ratio].as_f64().unwrap();
         assert!((at - pure_us / (actors + f + rest)).abs() < 1e-9 * at, "{ratio}: {p}");
     }
+    // The pure-env threads beside the learner's bare loops, and the machine's ratio: both
+    // parts at what those bare loops cost sharing the cores.
+    // The factor is those threads' cost beside the loops over their cost alone just before.
+    let (before, beside) = (us("pure_before_learner_loops"), us("pure_beside_learner_loops"));
+    assert!(before > 0.0 && beside > 0.0 && beside.is_finite(), "{p}");
+    let sharing = p["env_step_sharing_factor"].as_f64().unwrap();
+    assert!((sharing - beside / before).abs() < 1e-9 * sharing, "{p}");
+    let floor_loaded = p["learner_at_floor_beside_envs_us"].as_f64().unwrap();
+    let machine = p["ratio_machine"].as_f64().unwrap();
+    assert!((machine - pure_us / (pure_us * sharing + floor_loaded + rest)).abs() < 1e-9 * machine, "{p}");
     // The learner's CPU by phase of its updates and outside them: nearly all of its CPU.
     let phases = p["learner_cpu_us_by_phase"].as_object().unwrap();
     for k in ["prep", "shuffle", "forward", "backward", "optimizer", "outside_updates"] {

@@ -99,13 +99,18 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
     // The roofline last, once every window's threads have stopped.
     let spec = NetSpec { obs_dim: OBS_DIM as u32, act_dim: ACT_DIM as u32, hidden: cfg.ppo.hidden.clone(), ..NetSpec::default() };
     let rows = cfg.samples_per_update().div_ceil(cfg.ppo.num_minibatches.max(1));
-    let (host_beside_envs, elementwise_beside_envs_s) = host_loops_beside_envs(&cfg, &spec, rows, 2.0)?;
+    // The pure-env threads alone just before they step beside the learner's loops: the two
+    // adjacent, so the VM's drift between windows does not enter their ratio.
+    let envs_before_loops = pure_env_run(&cfg, 3.0)?;
+    let (host_beside_envs, elementwise_beside_envs_s, envs_beside_loops) = host_loops_beside_envs(&cfg, &spec, rows, 2.0)?;
     let gemm = Gemm {
         candle: super::roofline::gemm_gflops(&spec, rows, 2.0)?,
         host: super::roofline::host_gemm_gflops(&spec, rows, 2.0),
         host_beside_envs,
         elementwise_s: super::roofline::host_elementwise_s(&spec, rows, 1.0)?,
         elementwise_beside_envs_s,
+        envs_before_loops,
+        envs_beside_loops,
     };
     let pure_all = pures.iter().skip(1).fold(pures[0], |a, b| a.merged(b));
     let pure = pure_all.steps_per_s();
@@ -222,7 +227,11 @@ fn step_costs(cpu_s: f64, counts: &ThreadCounts, env_steps: f64) -> Value {
 /// `ratio ≈ pure / (actors + learner + rest)` (all in CPU µs per step, the machine's cores
 /// fully used), with the learner at its roofline (the update's FLOPs at the bare GEMM rate,
 /// alone or beside the pure-env threads), at its floor (the roofline plus the bare loop of its
-/// element-wise work, per minibatch step of `rows` rows) or the actors at the pure loop's cost.
+/// element-wise work, per minibatch step of `rows` rows) or the actors at the pure loop's cost
+/// — alone, or beside the learner's bare loops (the pure cost times `env_step_sharing_factor`,
+/// the pure threads' cost beside those loops over their cost alone just before; `machine`:
+/// both parts at what the bare loops cost when they share the cores, the figure no code in
+/// the actors or the learner can beat short of doing less work).
 fn per_env_step(summary: &Value, pure: &PureRun, flops_per_sample_epoch: f64, rows: usize, gemm: &Gemm) -> Value {
     let actors = summary["actors"].as_array().map(Vec::as_slice).unwrap_or_default();
     let steps = actors.iter().filter_map(|a| a["env_steps"].as_u64()).sum::<u64>() as f64;
@@ -231,7 +240,13 @@ fn per_env_step(summary: &Value, pure: &PureRun, flops_per_sample_epoch: f64, ro
     let learner_cpu = summary["cpu_s"].as_f64().unwrap_or(f64::NAN);
     let rest_cpu = summary["process_cpu_s"].as_f64().unwrap_or(f64::NAN) - actor_cpu - learner_cpu;
     let us = |cpu: f64| cpu / steps.max(1.0) * 1e6;
-    let pure_us = pure.cpu_s / (pure.env_steps as f64).max(1.0) * 1e6;
+    let run_us = |r: &PureRun| r.cpu_s / (r.env_steps as f64).max(1.0) * 1e6;
+    let pure_us = run_us(pure);
+    let (before, beside) = (&gemm.envs_before_loops, &gemm.envs_beside_loops);
+    // What sharing the cores with the learner's bare loops does to an env step, as a factor
+    // on the pure loop's cost; the pure loop's cost in the end-to-end windows times that.
+    let sharing = run_us(beside) / run_us(before).max(1e-9);
+    let beside_us = pure_us * sharing;
     let (a, l, r) = (us(actor_cpu), us(learner_cpu), us(rest_cpu));
     let profile = &summary["profile"];
     let sample_epochs = profile["sample_epochs"].as_f64().unwrap_or(0.0);
@@ -251,6 +266,9 @@ fn per_env_step(summary: &Value, pure: &PureRun, flops_per_sample_epoch: f64, ro
     phases.insert("outside_updates".into(), json!(us(learner_cpu - profile["update_cpu_s"].as_f64().unwrap_or(f64::NAN))));
     json!({
         "pure": step_costs(pure.cpu_s, &pure.counts, pure.env_steps as f64),
+        "pure_before_learner_loops": step_costs(before.cpu_s, &before.counts, before.env_steps as f64),
+        "pure_beside_learner_loops": step_costs(beside.cpu_s, &beside.counts, beside.env_steps as f64),
+        "env_step_sharing_factor": sharing,
         "actors": step_costs(actor_cpu, &actor_counts, steps),
         "learner": step_costs(learner_cpu, &ThreadCounts::from_json(&summary["counters"]), steps),
         "learner_cpu_us_by_phase": phases,
@@ -265,6 +283,8 @@ fn per_env_step(summary: &Value, pure: &PureRun, flops_per_sample_epoch: f64, ro
         "ratio_if_learner_at_floor": pure_us / (a + floor_us + r),
         "ratio_if_learner_at_floor_beside_envs": pure_us / (a + floor_loaded_us + r),
         "ratio_if_actors_as_pure": pure_us / (pure_us + l + r),
+        "ratio_if_actors_as_pure_beside_learner_loops": pure_us / (beside_us + l + r),
+        "ratio_machine": pure_us / (beside_us + floor_loaded_us + r),
     })
 }
 
@@ -305,6 +325,11 @@ struct Gemm {
     elementwise_s: f64,
     /// The same loop beside the pure-env threads.
     elementwise_beside_envs_s: f64,
+    /// The pure-env threads alone, just before [`Self::envs_beside_loops`].
+    envs_before_loops: PureRun,
+    /// The pure-env threads while those loops ran beside them: what an env step costs when
+    /// its cores are shared with the learner's bare kernels (no zenoh, no actor code).
+    envs_beside_loops: PureRun,
 }
 
 impl Gemm {
@@ -316,14 +341,15 @@ impl Gemm {
 
 /// [`super::roofline::host_gemm_gflops`] (for `seconds`), then
 /// [`super::roofline::host_elementwise_s`] (for half as long), on this thread while
-/// [`pure_env_run`] steps the actors' envs on as many threads as a run has actors.
-fn host_loops_beside_envs(cfg: &TrainConfig, spec: &NetSpec, rows: usize, seconds: f64) -> anyhow::Result<(f64, f64)> {
+/// [`pure_env_run`] steps the actors' envs on as many threads as a run has actors: the
+/// GEMM rate, the element-wise loop's seconds, and the env threads' own run.
+fn host_loops_beside_envs(cfg: &TrainConfig, spec: &NetSpec, rows: usize, seconds: f64) -> anyhow::Result<(f64, f64, PureRun)> {
     std::thread::scope(|s| {
         let envs = s.spawn(|| pure_env_run(cfg, 1.5 * seconds));
         let gflops = super::roofline::host_gemm_gflops(spec, rows, seconds);
         let elementwise = super::roofline::host_elementwise_s(spec, rows, 0.5 * seconds);
-        envs.join().map_err(|_| anyhow::anyhow!("the pure-env threads beside the host loops panicked"))??;
-        Ok((gflops, elementwise?))
+        let envs = envs.join().map_err(|_| anyhow::anyhow!("the pure-env threads beside the host loops panicked"))??;
+        Ok((gflops, elementwise?, envs))
     })
 }
 
