@@ -58,5 +58,7 @@ case $part in
   41|all) run_5m --trajectories 15 --algos trgail+bc --seed-list 2 ;;&
   42|all) run_5m --trajectories 5 --algos trgail+bc --seed-list 0 ;;&
   43|all) run_5m --trajectories 1 --algos trgail+bc --seed-list 0 ;;&
+  44|all) run_5m --trajectories 10 --algos trgail+bc --seed-list 0,1,2 ;;&
+  45|all) run_5m --trajectories 5,1 --algos trgail+bc --seed-list 1,2 ;;&
   *) ;;
 esac
