@@ -131,9 +131,9 @@ fn bench_train_accounts_every_role_per_env_step() {
         let at = p[ratio].as_f64().unwrap();
         assert!((at - pure_us / (actors + f + rest)).abs() < 1e-9 * at, "{ratio}: {p}");
     }
-    // The pure-env threads beside the learner's bare loops, and the machine's ratio: both
-    // parts at what those bare loops cost sharing the cores.
-    // The factor is those threads' cost beside the loops over their cost alone just before.
+    // The pure-env threads beside the learner's bare loops against the same threads alone just
+    // before (the sharing factor), and the machine's ratio: both parts at what those bare
+    // loops cost sharing the cores.
     let (before, beside) = (us("pure_before_learner_loops"), us("pure_beside_learner_loops"));
     assert!(before > 0.0 && beside > 0.0 && beside.is_finite(), "{p}");
     let sharing = p["env_step_sharing_factor"].as_f64().unwrap();

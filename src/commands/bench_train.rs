@@ -99,18 +99,12 @@ pub fn run(args: &BenchTrainArgs) -> anyhow::Result<()> {
     // The roofline last, once every window's threads have stopped.
     let spec = NetSpec { obs_dim: OBS_DIM as u32, act_dim: ACT_DIM as u32, hidden: cfg.ppo.hidden.clone(), ..NetSpec::default() };
     let rows = cfg.samples_per_update().div_ceil(cfg.ppo.num_minibatches.max(1));
-    // The pure-env threads alone just before they step beside the learner's loops: the two
-    // adjacent, so the VM's drift between windows does not enter their ratio.
-    let envs_before_loops = pure_env_run(&cfg, 3.0)?;
-    let (host_beside_envs, elementwise_beside_envs_s, envs_beside_loops) = host_loops_beside_envs(&cfg, &spec, rows, 2.0)?;
+    let beside_envs = host_loops_beside_envs(&cfg, &spec, rows, 2.0)?;
     let gemm = Gemm {
         candle: super::roofline::gemm_gflops(&spec, rows, 2.0)?,
         host: super::roofline::host_gemm_gflops(&spec, rows, 2.0),
-        host_beside_envs,
         elementwise_s: super::roofline::host_elementwise_s(&spec, rows, 1.0)?,
-        elementwise_beside_envs_s,
-        envs_before_loops,
-        envs_beside_loops,
+        beside_envs,
     };
     let pure_all = pures.iter().skip(1).fold(pures[0], |a, b| a.merged(b));
     let pure = pure_all.steps_per_s();
@@ -240,21 +234,20 @@ fn per_env_step(summary: &Value, pure: &PureRun, flops_per_sample_epoch: f64, ro
     let learner_cpu = summary["cpu_s"].as_f64().unwrap_or(f64::NAN);
     let rest_cpu = summary["process_cpu_s"].as_f64().unwrap_or(f64::NAN) - actor_cpu - learner_cpu;
     let us = |cpu: f64| cpu / steps.max(1.0) * 1e6;
-    let run_us = |r: &PureRun| r.cpu_s / (r.env_steps as f64).max(1.0) * 1e6;
-    let pure_us = run_us(pure);
-    let (before, beside) = (&gemm.envs_before_loops, &gemm.envs_beside_loops);
+    let pure_us = pure.cpu_us();
+    let (before, beside) = (&gemm.beside_envs.envs_alone, &gemm.beside_envs.envs_beside);
     // What sharing the cores with the learner's bare loops does to an env step, as a factor
     // on the pure loop's cost; the pure loop's cost in the end-to-end windows times that.
-    let sharing = run_us(beside) / run_us(before).max(1e-9);
+    let sharing = beside.cpu_us() / before.cpu_us().max(1e-9);
     let beside_us = pure_us * sharing;
     let (a, l, r) = (us(actor_cpu), us(learner_cpu), us(rest_cpu));
     let profile = &summary["profile"];
     let sample_epochs = profile["sample_epochs"].as_f64().unwrap_or(0.0);
     let at = |gflops: f64| sample_epochs * flops_per_sample_epoch / (gflops * 1e9).max(1e-9) / steps.max(1.0) * 1e6;
-    let (roofline_us, loaded_us) = (at(gemm.peak()), at(gemm.host_beside_envs));
+    let (roofline_us, loaded_us) = (at(gemm.peak()), at(gemm.beside_envs.gflops));
     // Minibatch steps per env step, each with one pass of the element-wise loop.
     let per_step = |s: f64| sample_epochs / rows.max(1) as f64 * s / steps.max(1.0) * 1e6;
-    let (floor_us, floor_loaded_us) = (roofline_us + per_step(gemm.elementwise_s), loaded_us + per_step(gemm.elementwise_beside_envs_s));
+    let (floor_us, floor_loaded_us) = (roofline_us + per_step(gemm.elementwise_s), loaded_us + per_step(gemm.beside_envs.elementwise_s));
     // The learner's CPU µs per step by phase of its updates, and outside them (waiting,
     // scoring with D, publishing, reporting).
     let mut phases = serde_json::Map::new();
@@ -265,9 +258,9 @@ fn per_env_step(summary: &Value, pure: &PureRun, flops_per_sample_epoch: f64, ro
     }
     phases.insert("outside_updates".into(), json!(us(learner_cpu - profile["update_cpu_s"].as_f64().unwrap_or(f64::NAN))));
     json!({
-        "pure": step_costs(pure.cpu_s, &pure.counts, pure.env_steps as f64),
-        "pure_before_learner_loops": step_costs(before.cpu_s, &before.counts, before.env_steps as f64),
-        "pure_beside_learner_loops": step_costs(beside.cpu_s, &beside.counts, beside.env_steps as f64),
+        "pure": pure.costs(),
+        "pure_before_learner_loops": before.costs(),
+        "pure_beside_learner_loops": beside.costs(),
         "env_step_sharing_factor": sharing,
         "actors": step_costs(actor_cpu, &actor_counts, steps),
         "learner": step_costs(learner_cpu, &ThreadCounts::from_json(&summary["counters"]), steps),
@@ -316,20 +309,27 @@ struct Gemm {
     candle: f64,
     /// The learner's own kernels (`trgail_nets::gemm`), alone on the machine.
     host: f64,
-    /// The learner's own kernels while the pure-env threads step beside them: the machine as
-    /// the learner has it in a run (its cores shared, its caches refilled by MuJoCo after
-    /// every switch).
-    host_beside_envs: f64,
     /// CPU seconds of one minibatch step's element-wise work looped alone
     /// ([`super::roofline::host_elementwise_s`]).
     elementwise_s: f64,
-    /// The same loop beside the pure-env threads.
-    elementwise_beside_envs_s: f64,
-    /// The pure-env threads alone, just before [`Self::envs_beside_loops`].
-    envs_before_loops: PureRun,
-    /// The pure-env threads while those loops ran beside them: what an env step costs when
-    /// its cores are shared with the learner's bare kernels (no zenoh, no actor code).
-    envs_beside_loops: PureRun,
+    /// The learner's kernels and element-wise loop again, beside the pure-env threads.
+    beside_envs: LoopsBesideEnvs,
+}
+
+/// The learner's bare loops with the pure-env threads stepping beside them: the machine as
+/// the learner has it in a run (its cores shared, its caches refilled by MuJoCo after every
+/// switch), and what that sharing does to the env threads.
+struct LoopsBesideEnvs {
+    /// The learner's own kernels, GFLOP/s per CPU second of their thread.
+    gflops: f64,
+    /// CPU seconds of one minibatch step's element-wise work.
+    elementwise_s: f64,
+    /// The pure-env threads alone, just before, as long as [`Self::envs_beside`]: the two
+    /// adjacent, so the VM's drift between windows stays out of their ratio.
+    envs_alone: PureRun,
+    /// The pure-env threads while the loops ran beside them: what an env step costs when its
+    /// cores are shared with the learner's bare kernels (no zenoh, no actor code).
+    envs_beside: PureRun,
 }
 
 impl Gemm {
@@ -339,17 +339,19 @@ impl Gemm {
     }
 }
 
-/// [`super::roofline::host_gemm_gflops`] (for `seconds`), then
-/// [`super::roofline::host_elementwise_s`] (for half as long), on this thread while
-/// [`pure_env_run`] steps the actors' envs on as many threads as a run has actors: the
-/// GEMM rate, the element-wise loop's seconds, and the env threads' own run.
-fn host_loops_beside_envs(cfg: &TrainConfig, spec: &NetSpec, rows: usize, seconds: f64) -> anyhow::Result<(f64, f64, PureRun)> {
+/// [`pure_env_run`] alone for `1.5 × seconds`, then again while
+/// [`super::roofline::host_gemm_gflops`] (for `seconds`) and
+/// [`super::roofline::host_elementwise_s`] (for half as long) run on this thread, the env
+/// steps on as many threads as a run has actors.
+fn host_loops_beside_envs(cfg: &TrainConfig, spec: &NetSpec, rows: usize, seconds: f64) -> anyhow::Result<LoopsBesideEnvs> {
+    let envs_seconds = 1.5 * seconds;
+    let envs_alone = pure_env_run(cfg, envs_seconds)?;
     std::thread::scope(|s| {
-        let envs = s.spawn(|| pure_env_run(cfg, 1.5 * seconds));
+        let envs = s.spawn(|| pure_env_run(cfg, envs_seconds));
         let gflops = super::roofline::host_gemm_gflops(spec, rows, seconds);
         let elementwise = super::roofline::host_elementwise_s(spec, rows, 0.5 * seconds);
-        let envs = envs.join().map_err(|_| anyhow::anyhow!("the pure-env threads beside the host loops panicked"))??;
-        Ok((gflops, elementwise?, envs))
+        let envs_beside = envs.join().map_err(|_| anyhow::anyhow!("the pure-env threads beside the host loops panicked"))??;
+        Ok(LoopsBesideEnvs { gflops, elementwise_s: elementwise?, envs_alone, envs_beside })
     })
 }
 
@@ -376,8 +378,8 @@ fn roofline(learner: &Value, spec: &NetSpec, rows: usize, gemm: &Gemm) -> Value 
         "forward_backward_gflops_wall": flops / fb(&learner["update"]).max(1e-9) / 1e9,
         "gemm_gflops": gemm.candle,
         "host_gemm_gflops": gemm.host,
-        "host_gemm_gflops_beside_envs": gemm.host_beside_envs,
-        "update_fraction_of_gemm_beside_envs": update_gflops / gemm.host_beside_envs.max(1e-9),
+        "host_gemm_gflops_beside_envs": gemm.beside_envs.gflops,
+        "update_fraction_of_gemm_beside_envs": update_gflops / gemm.beside_envs.gflops.max(1e-9),
         "host_gemm_isa": trgail_nets::gemm::Isa::detect().name(),
         "roofline_gflops": peak,
         "update_fraction_of_gemm": update_gflops / peak,
@@ -461,6 +463,16 @@ impl PureRun {
     /// Env steps per wall second.
     fn steps_per_s(&self) -> f64 {
         self.env_steps as f64 / self.seconds.max(1e-9)
+    }
+
+    /// Its threads' CPU µs per env step.
+    fn cpu_us(&self) -> f64 {
+        self.cpu_s / (self.env_steps as f64).max(1.0) * 1e6
+    }
+
+    /// Its [`step_costs`].
+    fn costs(&self) -> Value {
+        step_costs(self.cpu_s, &self.counts, self.env_steps as f64)
     }
 
     /// Windows together: their seconds, steps and CPU summed.
