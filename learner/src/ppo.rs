@@ -65,8 +65,9 @@ pub struct UpdateMetrics {
     /// Where that time went.
     pub times: UpdateTimes,
     /// The learner thread's CPU seconds in the same phases (the wall times less the time
-    /// the scheduler gave its core to another thread): each epoch's CPU seconds split
-    /// between its phases as their wall seconds are (the CPU clock is read per epoch).
+    /// the scheduler gave its core to another thread): the prep's and each epoch's shuffle
+    /// measured, each epoch's minibatch steps split between forward, backward and optimizer
+    /// as their wall seconds are (the CPU clock is read twice per epoch).
     pub cpu_times: UpdateTimes,
 }
 
@@ -325,7 +326,7 @@ impl Ppo {
             let (act, logp) = (gather_rows(&b.actions, ad, &perm), gather_rows(&b.logp, 1, &perm));
             let (values, returns) = (gather_rows(&b.values, 1, &perm), gather_rows(&b.returns, 1, &perm));
             let mut epoch_kl = 0.0f64;
-            tot.add(&mut t, |p| &mut p.shuffle_s);
+            tot.close_shuffle(&mut t);
             for (mb, r) in ranges.iter().enumerate() {
                 // Both networks' forward pass on the host, then the Gaussian and the loss with
                 // their gradients, then both backward passes.
@@ -399,9 +400,23 @@ impl EpochTotals {
         *field(&mut self.epoch) += t.wall_lap();
     }
 
-    /// Closes the running epoch: its wall seconds into `times`, and the thread's CPU seconds
-    /// since `t` started (or ended the previous epoch) into `cpu_times`, split between the
-    /// phases as their wall seconds are.
+    /// Closes the running epoch's shuffle: its wall seconds (with those of the CPU clock's
+    /// read) into `times`, and the thread's CPU seconds since the previous epoch ended (or
+    /// `t` started) into `cpu_times`, measured rather than split. A CPU clock read is a
+    /// system call, where the scheduler likes to hand the core to a waiting actor; so a
+    /// split by wall time would charge the short shuffle with those turns (a `perf` profile
+    /// puts the shuffle at ~2 % of the learner; the split said ~20 %).
+    fn close_shuffle(&mut self, t: &mut Lap) {
+        let wall = t.wall_lap();
+        let cpu = t.cpu_lap();
+        self.times.shuffle_s += wall + t.wall_lap();
+        self.cpu_times.shuffle_s += cpu;
+    }
+
+    /// Closes the running epoch's minibatch steps: their wall seconds into `times`, and the
+    /// thread's CPU seconds since the shuffle closed into `cpu_times`, split between the
+    /// forward, backward and optimizer phases as their wall seconds are (the CPU clock is too
+    /// dear to read per phase of every minibatch).
     fn end_epoch(&mut self, t: &mut Lap) {
         let (epoch, cpu) = (std::mem::take(&mut self.epoch), t.cpu_lap());
         self.times.add(&epoch);
@@ -429,5 +444,27 @@ mod tests {
         let spec = bad.net_spec(23, 7);
         let err = Ppo::new(bad, spec).unwrap_err().to_string();
         assert!(err.contains("init_log_std"), "{err}");
+    }
+
+    /// A shuffle that waits off the CPU (as the learner does when the scheduler hands its core
+    /// to an actor at the CPU clock's system call) keeps its wall seconds but is charged no CPU
+    /// seconds; the minibatch phases get the CPU they used.
+    #[test]
+    fn the_shuffle_is_charged_its_own_cpu_seconds_not_a_share_of_the_epochs() {
+        let mut tot = EpochTotals::default();
+        let mut t = Lap::start();
+        std::thread::sleep(std::time::Duration::from_millis(40));
+        tot.close_shuffle(&mut t);
+        let cpu0 = crate::clock::thread_cpu_s();
+        let mut x = 1u64;
+        while crate::clock::thread_cpu_s() - cpu0 < 0.02 {
+            x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+        }
+        tot.add(&mut t, |p| &mut p.forward_s);
+        tot.end_epoch(&mut t);
+        let (wall, cpu) = (tot.times, tot.cpu_times);
+        assert!(wall.shuffle_s >= 0.04, "{wall:?}");
+        assert!(cpu.shuffle_s < 0.01, "{cpu:?}");
+        assert!(cpu.forward_s >= 0.02 && cpu.forward_s <= wall.forward_s + 1e-3, "{cpu:?} {wall:?}");
     }
 }

@@ -80,6 +80,12 @@ variants=(
   # constant (a constant 3e-4 helped GAIL on Thrower by 14.5 points at 5M).
   "logstd-0.5|--init-log-std -0.5"
   "lr1e3-const|--lr 0.001 --anneal-lr false"
+  # TRGAIL from scratch on Thrower keeps its entropy at 4-7 nats through 5M steps while its
+  # training success still climbs, and plateaus at ~75 % hits by 20M where a BC start reaches
+  # 99 %: the policy's capacity (the paper authors' 200-100 against our 64-64) and their
+  # longer credit assignment (gamma 0.995, GAE lambda 0.97).
+  "policy256|--config results/ablation/policy256.toml"
+  "gamma995|--config results/ablation/gamma995.toml"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"
