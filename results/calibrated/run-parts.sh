@@ -60,5 +60,8 @@ case $part in
   43|all) run_5m --trajectories 1 --algos trgail+bc --seed-list 0 ;;&
   44|all) run_5m --trajectories 10 --algos trgail+bc --seed-list 0,1,2 ;;&
   45|all) run_5m --trajectories 5,1 --algos trgail+bc --seed-list 1,2 ;;&
+  # Striker's TRGAIL row to five seeds, as Thrower's RL rows (two parts, to run side by side).
+  46|all) run --tasks striker --trajectories 15,10,5,1 --algos trgail --seed-list 3 ;;&
+  47|all) run --tasks striker --trajectories 15,10,5,1 --algos trgail --seed-list 4 ;;&
   *) ;;
 esac
