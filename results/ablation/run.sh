@@ -86,6 +86,10 @@ variants=(
   # longer credit assignment (gamma 0.995, GAE lambda 0.97).
   "policy256|--config results/ablation/policy256.toml"
   "gamma995|--config results/ablation/gamma995.toml"
+  # Striker's TRGAIL cells with 10 and 15 trajectories sit under the paper where their
+  # demonstrations include misses (the 8th and 10th of 15): a third of the default's weight on
+  # the imitation term, so the task reward decides more of what the policy keeps.
+  "wil0.03|--w-il 0.03"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"
