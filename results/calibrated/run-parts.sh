@@ -63,5 +63,8 @@ case $part in
   # Striker's TRGAIL row to five seeds, as Thrower's RL rows (two parts, to run side by side).
   46|all) run --tasks striker --trajectories 15,10,5,1 --algos trgail --seed-list 3 ;;&
   47|all) run --tasks striker --trajectories 15,10,5,1 --algos trgail --seed-list 4 ;;&
+  # And Pusher's, so every TRGAIL cell of the table has five seeds.
+  48|all) run --tasks pusher --trajectories 15,10,5,1 --algos trgail --seed-list 3 ;;&
+  49|all) run --tasks pusher --trajectories 15,10,5,1 --algos trgail --seed-list 4 ;;&
   *) ;;
 esac
