@@ -90,6 +90,10 @@ variants=(
   # demonstrations include misses (the 8th and 10th of 15): a third of the default's weight on
   # the imitation term, so the task reward decides more of what the policy keeps.
   "wil0.03|--w-il 0.03"
+  # The mean-action demonstrations (86.5 on Thrower, the closest to the paper's 87; the sampled
+  # set scores 75.1 with two misses) with the task reward beside D; under GAIL alone they
+  # scored 21.2 against the sampled set's 32.7 at 3M (one seed).
+  "mean-demos|--demo-set mean"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"
