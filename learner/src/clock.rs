@@ -63,6 +63,17 @@ impl Lap {
     }
 }
 
+/// Spins until the calling thread has used `seconds` of CPU, however loaded the machine (at
+/// most 10 s of wall time): a lap's known CPU content in the tests.
+#[cfg(test)]
+pub(crate) fn busy_for_cpu_s(seconds: f64) {
+    let (t, cpu0) = (Instant::now(), thread_cpu_s());
+    let mut x = 0u64;
+    while thread_cpu_s() - cpu0 < seconds && t.elapsed().as_secs() < 10 {
+        x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -70,12 +81,7 @@ mod tests {
     #[test]
     fn a_busy_lap_counts_cpu_and_a_sleeping_one_only_wall() {
         let mut lap = Lap::start();
-        // Busy until the thread has used 20 ms of CPU, however loaded the machine.
-        let (t, cpu0) = (Instant::now(), thread_cpu_s());
-        let mut x = 0u64;
-        while thread_cpu_s() - cpu0 < 0.02 && t.elapsed().as_secs() < 10 {
-            x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
-        }
+        busy_for_cpu_s(0.02);
         let (wall, cpu) = lap.lap();
         assert!(cpu >= 0.02 && cpu <= wall + 1e-3, "busy: wall {wall}, cpu {cpu}");
         std::thread::sleep(std::time::Duration::from_millis(30));

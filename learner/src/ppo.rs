@@ -400,16 +400,15 @@ impl EpochTotals {
         *field(&mut self.epoch) += t.wall_lap();
     }
 
-    /// Closes the running epoch's shuffle: its wall seconds (with those of the CPU clock's
-    /// read) into `times`, and the thread's CPU seconds since the previous epoch ended (or
-    /// `t` started) into `cpu_times`, measured rather than split. A CPU clock read is a
-    /// system call, where the scheduler likes to hand the core to a waiting actor; so a
-    /// split by wall time would charge the short shuffle with those turns (a `perf` profile
-    /// puts the shuffle at ~2 % of the learner; the split said ~20 %).
+    /// Closes the running epoch's shuffle: its wall seconds (through the CPU clock's read,
+    /// which [`Lap::lap`] takes first) into `times`, and the thread's CPU seconds since the
+    /// previous epoch ended (or `t` started) into `cpu_times`, measured rather than split. A
+    /// CPU clock read is a system call, where the scheduler likes to hand the core to a
+    /// waiting actor; so a split by wall time would charge the short shuffle with those turns
+    /// (a `perf` profile puts the shuffle at ~2 % of the learner; the split said ~20 %).
     fn close_shuffle(&mut self, t: &mut Lap) {
-        let wall = t.wall_lap();
-        let cpu = t.cpu_lap();
-        self.times.shuffle_s += wall + t.wall_lap();
+        let (wall, cpu) = t.lap();
+        self.times.shuffle_s += wall;
         self.cpu_times.shuffle_s += cpu;
     }
 
@@ -455,11 +454,7 @@ mod tests {
         let mut t = Lap::start();
         std::thread::sleep(std::time::Duration::from_millis(40));
         tot.close_shuffle(&mut t);
-        let cpu0 = crate::clock::thread_cpu_s();
-        let mut x = 1u64;
-        while crate::clock::thread_cpu_s() - cpu0 < 0.02 {
-            x = std::hint::black_box(x.wrapping_mul(6364136223846793005).wrapping_add(1));
-        }
+        crate::clock::busy_for_cpu_s(0.02);
         tot.add(&mut t, |p| &mut p.forward_s);
         tot.end_epoch(&mut t);
         let (wall, cpu) = (tot.times, tot.cpu_times);
