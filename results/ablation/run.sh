@@ -94,6 +94,14 @@ variants=(
   # set scores 75.1 with two misses) with the task reward beside D; under GAIL alone they
   # scored 21.2 against the sampled set's 32.7 at 3M (one seed).
   "mean-demos|--demo-set mean"
+  # Every from-scratch Thrower policy misses the far corner of the goal square (x > 0.675, y > 0.6:
+  # 0-3 of 28 hits for the 20M runs, where a BC start hits 28 of 28), and there the BC-started
+  # policy's first torques are ~2x the from-scratch one's (elbow 8.3-8.8 against 4.8): the far
+  # throws sit 6-9 sigma away at the default sigma of 1, a tenth of Thrower's +-10/+-15 torque range
+  # (a half and a third of Pusher's and Striker's). So the policy starts wider: sigma e^1 = 2.7, and
+  # e^1.5 = 4.5 (SB3's "normalize the action space" puts sigma 1 at the full range).
+  "logstd1|--init-log-std 1"
+  "logstd1.5|--init-log-std 1.5"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"

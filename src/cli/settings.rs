@@ -170,7 +170,7 @@ pub struct AlgoArgs {
     pub anneal_lr: Option<bool>,
     #[arg(long, help = h("PPO entropy coefficient.", "ppo.ent_coef"))]
     pub ent_coef: Option<f64>,
-    #[arg(long, allow_hyphen_values = true, help = h("The policy's initial log σ per action dimension (-1: σ ≈ 0.37, as the TRGAIL authors' code).", "ppo.init_log_std"))]
+    #[arg(long, allow_hyphen_values = true, help = h("The policy's initial log σ per action dimension [default: 0 (σ 1); Thrower 1.5 (σ 4.5)]; -1: σ ≈ 0.37, as the TRGAIL authors' code.", "ppo.init_log_std"))]
     pub init_log_std: Option<f64>,
 }
 
@@ -191,7 +191,9 @@ impl AlgoArgs {
         set(&mut c.ppo.learning_rate, &self.lr);
         set(&mut c.ppo.anneal_lr, &self.anneal_lr);
         set(&mut c.ppo.ent_coef, &self.ent_coef);
-        set(&mut c.ppo.init_log_std, &self.init_log_std);
+        if let Some(s) = self.init_log_std {
+            c.ppo.init_log_std = Some(s);
+        }
     }
 }
 
