@@ -170,7 +170,7 @@ pub struct AlgoArgs {
     pub anneal_lr: Option<bool>,
     #[arg(long, help = h("PPO entropy coefficient.", "ppo.ent_coef"))]
     pub ent_coef: Option<f64>,
-    #[arg(long, allow_hyphen_values = true, help = h("The policy's initial log σ per action dimension [default: 0 (σ 1); Thrower 1.5 (σ 4.5)]; -1: σ ≈ 0.37, as the TRGAIL authors' code.", "ppo.init_log_std"))]
+    #[arg(long, allow_hyphen_values = true, help = help_for("The policy's initial log σ per action dimension (0: σ 1; 1.5: σ ≈ 4.5; -1: σ ≈ 0.37, as the TRGAIL authors' code).", "ppo.init_log_std", "the task's: 0.0 on Pusher and Striker, 1.5 on Thrower"))]
     pub init_log_std: Option<f64>,
 }
 
