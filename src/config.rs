@@ -221,31 +221,7 @@ impl Default for TrainConfig {
     }
 }
 
-/// The policy's initial log σ on `task` when `ppo.init_log_std` is unset: 0 (σ 1) on Pusher
-/// and Striker, 1.5 (σ ≈ 4.5) on Thrower. The policy acts in torque units, and Thrower's
-/// torque range (±10 on four joints, ±15 on three) is 5× Pusher's (±2) and 3.3–5× Striker's
-/// (±3): σ 1 there is a tenth to a fifteenth of the half-range, against a half (Pusher) and a
-/// third (Striker). σ 4.5 puts Thrower at 0.45 / 0.30 of it, between the two. With σ 1 every
-/// Thrower policy trained from scratch missed the far corner of the goal square, whose
-/// throws need ~2× the torques of the near ones (README, "Calibrating the discriminator").
-pub fn default_init_log_std(task: trgail_actor::Task) -> f64 {
-    match task {
-        trgail_actor::Task::Thrower => 1.5,
-        trgail_actor::Task::Pusher | trgail_actor::Task::Striker => 0.0,
-    }
-}
-
 impl TrainConfig {
-    /// This config with its task's defaults filled in where it leaves them unset: today the
-    /// policy's initial log σ ([`default_init_log_std`]). Every run trains with, and records,
-    /// the filled-in config; a task that does not parse is left for [`Self::validate`].
-    pub fn with_task_defaults(mut self) -> TrainConfig {
-        if let (None, Ok(task)) = (self.ppo.init_log_std, self.task.parse::<trgail_actor::Task>()) {
-            self.ppo.init_log_std = Some(default_init_log_std(task));
-        }
-        self
-    }
-
     /// The compiled model of `task` (`model`'s MJCF file, else the embedded one): load it once
     /// per process and hand it to every role that needs it.
     pub fn task_model(&self) -> anyhow::Result<std::sync::Arc<trgail_actor::TaskModel>> {

@@ -280,11 +280,6 @@ fn help_defaults_are_what_a_run_uses() {
     for role in ["train", "learner", "discriminator", "actor", "expert-stream", "bench train"] {
         for (key, shown) in help_defaults(role) {
             checked += 1;
-            // A default the task fills in: the run (Pusher's) holds Pusher's value.
-            let shown = match shown.strip_prefix("unset, the task's: ") {
-                Some(by_task) => by_task.split_once(" on Pusher").map_or(shown.clone(), |(v, _)| v.to_string()),
-                None => shown,
-            };
             match toml_at(&written, &key) {
                 None => assert!(shown.starts_with("unset"), "{role} --help: {key} defaults to {shown}, the run has it unset"),
                 Some(toml::Value::String(s)) => assert_eq!(&shown, s, "{role} --help: {key}"),

@@ -49,11 +49,9 @@ pub struct PpoConfig {
     pub seed: u64,
     /// Stop an update's epochs early once the mean approximate KL of an epoch exceeds this.
     pub target_kl: Option<f64>,
-    /// The policy's log σ (every action dimension) at initialisation. Unset: 0 (σ = 1) as
-    /// CleanRL, unless the binary fills in its task's own start (`trgail` starts Thrower,
-    /// whose torque range is 5× Pusher's, at 1.5); the TRGAIL authors' code starts at −1
-    /// (σ ≈ 0.37).
-    pub init_log_std: Option<f64>,
+    /// The policy's log σ (every action dimension) at initialisation: 0 (σ = 1) as CleanRL;
+    /// the TRGAIL authors' code starts at −1 (σ ≈ 0.37).
+    pub init_log_std: f64,
 }
 
 impl Default for PpoConfig {
@@ -78,7 +76,7 @@ impl Default for PpoConfig {
             hidden: vec![64, 64],
             seed: 1,
             target_kl: None,
-            init_log_std: None,
+            init_log_std: 0.0,
         }
     }
 }
@@ -150,7 +148,7 @@ impl PpoConfig {
         if self.target_kl.is_some_and(|k| !positive(k)) {
             return bad("target_kl", "must be finite and > 0 when set");
         }
-        if self.init_log_std.is_some_and(|s| !(-5.0..=2.0).contains(&s)) {
+        if !(-5.0..=2.0).contains(&self.init_log_std) {
             return bad("init_log_std", "must be in [-5, 2] (σ from 0.0067 to 7.4)");
         }
         Ok(())

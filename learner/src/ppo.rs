@@ -152,9 +152,9 @@ impl Ppo {
         let mut policy_vars = VarMap::new();
         let mut value_vars = VarMap::new();
         let policy = PolicyNet::init(&mut policy_vars, &spec, &mut rng)?;
-        if let Some(init) = cfg.init_log_std.filter(|&s| s != 0.0) {
+        if cfg.init_log_std != 0.0 {
             let act = spec.act_dim as usize;
-            let log_std = candle_core::Tensor::full(init as f32, act, &candle_core::Device::Cpu)
+            let log_std = candle_core::Tensor::full(cfg.init_log_std as f32, act, &candle_core::Device::Cpu)
                 .map_err(NetError::candle("building the initial log σ"))?;
             policy_vars.set_one("policy.log_std", log_std).map_err(NetError::candle("setting the initial log σ"))?;
         }
@@ -431,7 +431,7 @@ mod tests {
     /// published snapshot; out of range it is refused with the field's name.
     #[test]
     fn the_initial_log_std_reaches_the_published_policy() {
-        let cfg = PpoConfig { init_log_std: Some(-1.0), ..PpoConfig::default() };
+        let cfg = PpoConfig { init_log_std: -1.0, ..PpoConfig::default() };
         let spec = cfg.net_spec(23, 7);
         let ppo = Ppo::new(cfg, spec).unwrap();
         assert_eq!(ppo.nets.log_std(&ppo.adam), [-1.0f32; 7]);
@@ -439,7 +439,7 @@ mod tests {
         let policy = trgail_nets::InferencePolicy::from_snapshot(&snap).unwrap();
         let log_std: Vec<f32> = policy.net().log_std().to_vec1().unwrap();
         assert_eq!(log_std, [-1.0f32; 7]);
-        let bad = PpoConfig { init_log_std: Some(3.0), ..PpoConfig::default() };
+        let bad = PpoConfig { init_log_std: 3.0, ..PpoConfig::default() };
         let spec = bad.net_spec(23, 7);
         let err = Ppo::new(bad, spec).unwrap_err().to_string();
         assert!(err.contains("init_log_std"), "{err}");

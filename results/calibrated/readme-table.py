@@ -11,16 +11,13 @@ def budget_of(path):
     return int(m.group(1)) if m else 0
 
 
-# The grids beside the main one: Thrower's current default first, then by budget (thrower-5m
-# before thrower-20m). Every grid but thrower-5m-sigma4.5 ran with the policy starting at σ 1.
-FIRST = "thrower-5m-sigma4.5"
+# The grids beside the main one by budget (thrower-5m before thrower-20m), each 5M grid with
+# the default policy start (σ 1) before one with another start (thrower-5m-sigma4.5).
 LABELS = {
-    FIRST: "policy σ starting at 4.5, Thrower's default since 2026-12-24",
-    "thrower-5m": "policy σ starting at 1, the default before",
-    "thrower-20m": "policy σ starting at 1",
+    "thrower-5m-sigma4.5": "policy σ starting at 4.5 instead of the default 1",
 }
 tables = [here / "paper-table.md"] + sorted(
-    here.glob("*/paper-table.md"), key=lambda p: (p.parent.name != FIRST, budget_of(p))
+    here.glob("*/paper-table.md"), key=lambda p: (budget_of(p), p.parent.name in LABELS)
 )
 blocks = []
 for path in tables:
@@ -32,8 +29,6 @@ for path in tables:
     for m in re.finditer(r"^## (\w+)\n(.*?)(?=^## |\Z)", table, re.S | re.M):
         task, body = m.group(1), m.group(2)
         score = re.search(r"### Score\n\n(.*?)\n\n", body, re.S)
-        if score and path.parent == here and task == "Thrower":
-            where = " (policy σ starting at 1)"
         if score:
             blocks.append(f"**{task}, {steps} steps**{where}\n\n{score.group(1).strip()}")
 readme = root / "README.md"

@@ -6,14 +6,12 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 bin=${TRGAIL:-target/release/trgail}
 out=results/calibrated
-# Parts 1-49 ran with the policy's log sigma starting at 0 on every task (sigma1.toml pins it).
-old=(--config results/calibrated/sigma1.toml)
-run() { "$bin" experiment paper --out "$out" --steps 3000000 "${old[@]}" "$@"; }
+run() { "$bin" experiment paper --out "$out" --steps 3000000 "$@"; }
 # Thrower at 5M steps (the budget the issue allows it; its 3M curves were still rising).
-run_5m() { "$bin" experiment paper --out "$out/thrower-5m" --tasks thrower --steps 5000000 "${old[@]}" "$@"; }
+run_5m() { "$bin" experiment paper --out "$out/thrower-5m" --tasks thrower --steps 5000000 "$@"; }
 # Thrower GAIL at 20M steps: its 5M curves were still rising (the paper authors' code runs to 50M).
-run_20m() { "$bin" experiment paper --out "$out/thrower-20m" --tasks thrower --steps 20000000 "${old[@]}" "$@"; }
-# Thrower at 5M with its policy starting at sigma 4.5 (log sigma 1.5, the default since part 50).
+run_20m() { "$bin" experiment paper --out "$out/thrower-20m" --tasks thrower --steps 20000000 "$@"; }
+# Thrower at 5M with its policy starting at sigma 4.5 (log sigma 1.5; the default start is sigma 1).
 run_s45() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5.toml "$@"; }
 part=${1:-all}
 case $part in
@@ -75,10 +73,6 @@ case $part in
   51|all) run_s45 --trajectories 15,10,5,1 --algos trgail --seed-list 1 ;;&
   52|all) run_s45 --trajectories 15,10,5,1 --algos trgail --seed-list 2 ;;&
   53|all) run_s45 --trajectories 15 --algos ppo --seeds 3 ;;&
-  54|all) run_s45 --trajectories 15,10,5,1 --algos trgail --seed-list 3 ;;&
-  55|all) run_s45 --trajectories 15,10,5,1 --algos trgail --seed-list 4 ;;&
-  56|all) run_s45 --trajectories 15 --algos gail --seed-list 0,1 ;;&
-  57|all) run_s45 --trajectories 15 --algos ppo,gail --seed-list 3,4 ;;&
-  58|all) run_s45 --trajectories 15 --algos gail --seed-list 2 ;;&
+  54|all) run_s45 --trajectories 15 --algos gail --seed-list 0 ;;&
   *) ;;
 esac

@@ -170,7 +170,7 @@ pub struct AlgoArgs {
     pub anneal_lr: Option<bool>,
     #[arg(long, help = h("PPO entropy coefficient.", "ppo.ent_coef"))]
     pub ent_coef: Option<f64>,
-    #[arg(long, allow_hyphen_values = true, help = help_for("The policy's initial log σ per action dimension (0: σ 1; 1.5: σ ≈ 4.5; -1: σ ≈ 0.37, as the TRGAIL authors' code).", "ppo.init_log_std", "the task's: 0.0 on Pusher and Striker, 1.5 on Thrower"))]
+    #[arg(long, allow_hyphen_values = true, help = h("The policy's initial log σ per action dimension (-1: σ ≈ 0.37, as the TRGAIL authors' code).", "ppo.init_log_std"))]
     pub init_log_std: Option<f64>,
 }
 
@@ -191,9 +191,7 @@ impl AlgoArgs {
         set(&mut c.ppo.learning_rate, &self.lr);
         set(&mut c.ppo.anneal_lr, &self.anneal_lr);
         set(&mut c.ppo.ent_coef, &self.ent_coef);
-        if let Some(s) = self.init_log_std {
-            c.ppo.init_log_std = Some(s);
-        }
+        set(&mut c.ppo.init_log_std, &self.init_log_std);
     }
 }
 

@@ -58,9 +58,8 @@ pub struct RunContext {
 
 impl RunContext {
     /// Validates `cfg` and loads its task model ([`TrainConfig::task_model`]). The run has
-    /// one seed: `ppo.seed` (network init, minibatch shuffles) becomes `cfg.seed`, and the
-    /// task's defaults are filled in ([`TrainConfig::with_task_defaults`]), so every role,
-    /// `config.toml` and the log's metadata hold the same config.
+    /// one seed: `ppo.seed` (network init, minibatch shuffles) becomes `cfg.seed`, so every
+    /// role, `config.toml` and the log's metadata hold the same config.
     pub fn new(cfg: TrainConfig, run_dir: &Path, timeouts: Timeouts) -> anyhow::Result<RunContext> {
         let tm = cfg.task_model()?;
         RunContext::with_model(cfg, tm, run_dir, timeouts)
@@ -75,7 +74,6 @@ impl RunContext {
         timeouts: Timeouts,
     ) -> anyhow::Result<RunContext> {
         cfg.validate()?;
-        let cfg = cfg.with_task_defaults();
         let cfg = TrainConfig { ppo: trgail_learner::PpoConfig { seed: cfg.seed, ..cfg.ppo.clone() }, ..cfg };
         if tm.task.name() != cfg.task {
             anyhow::bail!("the {} model was given for a {} run", tm.task, cfg.task);

@@ -51,8 +51,7 @@ impl RunSpec {
         }
     }
 
-    /// `base` with this run's task, algorithm (and its row's change), trajectories and seed,
-    /// and the task's defaults filled in ([`TrainConfig::with_task_defaults`]).
+    /// `base` with this run's task, algorithm (and its row's change), trajectories and seed.
     pub fn config(&self, base: &TrainConfig) -> TrainConfig {
         let mut cfg = TrainConfig {
             task: self.task.name().to_string(),
@@ -61,7 +60,7 @@ impl RunSpec {
             ..base.clone()
         };
         self.row().apply(&mut cfg);
-        cfg.with_task_defaults()
+        cfg
     }
 
     /// Whether `record` holds this run's result.
@@ -278,17 +277,10 @@ pub fn cell_status(text: Option<&str>, spec: &RunSpec, cfg: &TrainConfig) -> Cel
     if !record.score.is_finite() || !record.final_score.is_finite() {
         return CellStatus::Corrupt("its score is not a finite number".into());
     }
-    // Cells written before `demo_set` existed used the mean-action demonstrations, and those
-    // written before the task defaults of `ppo.init_log_std` started every policy at log σ 0.
+    // Cells written before `demo_set` existed used the mean-action demonstrations.
     let mut old_config = record.config.clone();
     if let Some(obj) = old_config.as_object_mut() {
         obj.entry("demo_set").or_insert_with(|| Value::from(crate::demos::DemoSet::Mean.name()));
-        if let Some(Value::Object(ppo)) = obj.get_mut("ppo") {
-            let slot = ppo.entry("init_log_std").or_insert(Value::Null);
-            if slot.is_null() {
-                *slot = Value::from(0.0);
-            }
-        }
     }
     let old: TrainConfig = match serde_json::from_value(old_config) {
         Ok(c) => c,

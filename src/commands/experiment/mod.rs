@@ -555,41 +555,6 @@ mod tests {
         assert!(matches!(cell_status(Some(&v.to_string()), &ppo, &ppo_sampled), CellStatus::Cached(_)));
     }
 
-    /// A grid run gets its task's policy start (Thrower log σ 1.5, the rest 0) unless its
-    /// config sets one, and a cell written before the task defaults (no `init_log_std`, or
-    /// null) counts as log σ 0: cached for Pusher and for Thrower pinned to 0, stale against
-    /// Thrower's new default, with the setting named.
-    #[test]
-    fn experiment_cells_fill_in_and_compare_the_tasks_policy_start() {
-        let base = TrainConfig { steps: 1000, record: false, ..TrainConfig::default() };
-        let thrower = RunSpec { task: Task::Thrower, algo: Algo::Trgail, variant: None, trajectories: 1, seed: 0 };
-        let pusher = RunSpec { task: Task::Pusher, ..thrower };
-        assert_eq!(thrower.config(&base).ppo.init_log_std, Some(1.5));
-        assert_eq!(pusher.config(&base).ppo.init_log_std, Some(0.0));
-        let pinned = TrainConfig { ppo: trgail_learner::PpoConfig { init_log_std: Some(0.0), ..base.ppo.clone() }, ..base.clone() };
-        assert_eq!(thrower.config(&pinned).ppo.init_log_std, Some(0.0));
-        let legacy = |task: &str, null: bool| {
-            let mut v = serde_json::to_value(record(task, Algo::Trgail, 1, 0, 50.0, None)).unwrap();
-            let ppo = v["config"]["ppo"].as_object_mut().unwrap();
-            if null {
-                ppo.insert("init_log_std".into(), Value::Null);
-            } else {
-                ppo.remove("init_log_std");
-            }
-            v.to_string()
-        };
-        for null in [false, true] {
-            let text = legacy("thrower", null);
-            match cell_status(Some(&text), &thrower, &thrower.config(&base)) {
-                CellStatus::Stale(why) => assert!(why.contains("ppo.init_log_std"), "{why}"),
-                s => panic!("{s:?}"),
-            }
-            assert!(matches!(cell_status(Some(&text), &thrower, &thrower.config(&pinned)), CellStatus::Cached(_)));
-            let text = legacy("pusher", null);
-            assert!(matches!(cell_status(Some(&text), &pusher, &pusher.config(&base)), CellStatus::Cached(_)));
-        }
-    }
-
     #[test]
     fn experiment_table_shows_mean_sd_paper_and_missing_cells() {
         let records = vec![
