@@ -74,5 +74,6 @@ case $part in
   52|all) run_s45 --trajectories 15,10,5,1 --algos trgail --seed-list 2 ;;&
   53|all) run_s45 --trajectories 15 --algos ppo --seeds 3 ;;&
   54|all) run_s45 --trajectories 15 --algos gail --seed-list 0 ;;&
+  55|all) run_s45 --trajectories 15 --algos gail --seed-list 1 ;;&
   *) ;;
 esac
