@@ -75,5 +75,7 @@ case $part in
   53|all) run_s45 --trajectories 15 --algos ppo --seeds 3 ;;&
   54|all) run_s45 --trajectories 15 --algos gail --seed-list 0 ;;&
   55|all) run_s45 --trajectories 15 --algos gail --seed-list 1 ;;&
+  56|all) run_s45 --trajectories 15 --algos gail --seed-list 2 ;;&
+  57|all) run_s45 --trajectories 15 --algos gail --seed-list 3 ;;&
   *) ;;
 esac
