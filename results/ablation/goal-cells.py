@@ -27,4 +27,4 @@ for e in episodes:
 print(f"{sum(e['hit'] for e in episodes)} of {len(episodes)} episodes hit")
 print("hits / episodes by goal cell; rows: x near to far, columns: y near to far")
 for i in range(3):
-    print("  ".join("%3d/%3d" % (cells.get((i, j), (0, 0))[1], cells.get((i, j), (0, 0))[0]) for j in range(3)))
+    print("  ".join("%3d/%3d" % cells.get((i, j), (0, 0))[::-1] for j in range(3)))
