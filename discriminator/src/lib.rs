@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! ExpertBatch ──(task, dims, dedup)──► add_expert ─┐  (obs also merged into the normalizer)
-//! RolloutFragment ──(dims)──► add_agent ───────────┤
+//! RolloutFragment ──(dims)──► add_agent ───────────┤  (its logp: the agent's σ, for expert_noise)
 //!                                                  ▼
 //!        train_step: balanced batch ─► BCE (− entropy bonus + grad penalty) ─► Adam (clip)
 //!                                                  ▼
@@ -35,6 +35,7 @@
 //! [`Discriminator::logits`], in plain Rust) and turns logits into the imitation reward
 //! (`log D = −softplus(−logit)`) itself.
 
+mod agent_noise;
 mod buffer;
 mod checkpoint;
 mod error;
@@ -44,6 +45,7 @@ mod service;
 mod settings;
 mod trainer;
 
+pub use agent_noise::{AgentNoise, NOISE_WINDOW_ROWS};
 pub use buffer::Transitions;
 pub use checkpoint::{
     CHECKPOINT_FORMAT, CHECKPOINT_META, CHECKPOINT_OPTIMIZER, CHECKPOINT_WEIGHTS,

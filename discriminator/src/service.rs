@@ -393,6 +393,7 @@ impl DiscService {
             self.reject_log.reject(&f.header.sender, &format!("rollout fragment: {reason}"));
             return;
         }
+        self.disc.observe_agent_log_prob(&f.logp);
         self.agent_samples_seen += n as u64;
         self.policy_version = self.policy_version.max(f.policy_version);
         let cap = MAX_BACKLOG_FRAGMENTS * n.max(self.samples_per_step());

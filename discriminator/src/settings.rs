@@ -82,6 +82,13 @@ pub struct DiscSettings {
     pub publish_every: u64,
     /// What D reads: `obs-action` (the default) or `obs`.
     pub inputs: DiscInputs,
+    /// Gaussian noise added to the expert rows' actions at every training draw, as a multiple
+    /// of the agent policy's current geometric-mean σ (estimated from the log-probabilities
+    /// its actors send; see `AgentNoise`), in raw action units before D's clipping and
+    /// scaling. At 1 both sides carry the agent's sampling noise, so D cannot tell them
+    /// apart by noise level alone and must look at where the actions are centred; with
+    /// sampled demonstrations the expert side also keeps its own noise. 0 = off.
+    pub expert_noise: f64,
 }
 
 impl Default for DiscSettings {
@@ -100,13 +107,14 @@ impl Default for DiscSettings {
             steps_per_update: 8,
             publish_every: 2,
             inputs: DiscInputs::ObsAction,
+            expert_noise: 0.0,
         }
     }
 }
 
 impl DiscSettings {
     /// Checks every field: `batch >= 2`, positive finite `lr`, `max_grad_norm` and
-    /// `obs_clip`, non-negative finite regularizer weights, hidden widths within the wire
+    /// `obs_clip`, non-negative finite regularizer weights and `expert_noise`, hidden widths within the wire
     /// protocol's bounds (so every snapshot validates), `label_smoothing` in `[0, 0.5)`,
     /// `steps_per_update` and `publish_every` at least 1.
     pub fn validate(&self) -> Result<(), DiscError> {
@@ -130,16 +138,18 @@ impl DiscSettings {
             || !positive(f64::from(self.obs_clip))
             || !weight(self.grad_penalty)
             || !weight(self.entropy_bonus)
+            || !weight(self.expert_noise)
         {
             return bad(format!(
                 "batch {} (>= 2), lr {}, max_grad_norm {}, obs_clip {} (> 0), \
-                 grad_penalty {}, entropy_bonus {} (>= 0)",
+                 grad_penalty {}, entropy_bonus {}, expert_noise {} (>= 0)",
                 self.batch,
                 self.lr,
                 self.max_grad_norm,
                 self.obs_clip,
                 self.grad_penalty,
-                self.entropy_bonus
+                self.entropy_bonus,
+                self.expert_noise
             ));
         }
         if !(0.0..0.5).contains(&self.label_smoothing) {
@@ -178,6 +188,8 @@ mod tests {
             DiscSettings { label_smoothing: f64::NAN, ..DiscSettings::default() },
             DiscSettings { publish_every: 0, ..DiscSettings::default() },
             DiscSettings { batch: 1, ..DiscSettings::default() },
+            DiscSettings { expert_noise: -1.0, ..DiscSettings::default() },
+            DiscSettings { expert_noise: f64::INFINITY, ..DiscSettings::default() },
             DiscSettings { hidden: vec![], ..DiscSettings::default() },
         ] {
             assert!(matches!(bad.validate(), Err(DiscError::Config(_))), "{bad:?}");

@@ -2,12 +2,14 @@
 
 use candle_core::DType;
 use candle_nn::VarMap;
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 use trgail_nets::{disc_layer_dims, disc_tensors, varmap_to_bytes, Adam, ObsNormalizer};
 use trgail_proto::{DiscriminatorSnapshot, Header, MAX_ACT_DIM, MAX_OBS_DIM};
 
+use crate::agent_noise::AgentNoise;
 use crate::buffer::Transitions;
 use crate::error::DiscError;
 use crate::host_step::{HostStep, LossTerms};
@@ -102,6 +104,8 @@ pub struct Discriminator {
     host: HostStep,
     expert: Transitions,
     agent: Transitions,
+    /// The agent's sampling scale, for `expert_noise`.
+    agent_noise: AgentNoise,
     /// Draws the training batches; checkpoints save its exact position.
     pub(crate) rng: ChaCha8Rng,
     pub(crate) version: u64,
@@ -146,6 +150,7 @@ impl Discriminator {
             obs_norm: ObsNormalizer::new(cfg.obs_dim, cfg.settings.obs_clip),
             expert: Transitions::new(cfg.obs_dim, act_dim, None),
             agent: Transitions::new(cfg.obs_dim, act_dim, Some(cfg.settings.agent_replay)),
+            agent_noise: AgentNoise::default(),
             varmap,
             net,
             adam,
@@ -200,6 +205,18 @@ impl Discriminator {
         self.add(Set::Agent, obs, act, true)
     }
 
+    /// Folds the log-probabilities of agent actions (a fragment's `logp`) into the estimate
+    /// of the agent's sampling σ that `expert_noise` scales ([`Self::agent_sigma`]).
+    pub fn observe_agent_log_prob(&mut self, logp: &[f32]) {
+        self.agent_noise.observe(logp, self.net.act_dim());
+    }
+
+    /// The agent policy's geometric-mean action σ as estimated from the log-probabilities
+    /// seen so far (`None` before any).
+    pub fn agent_sigma(&self) -> Option<f64> {
+        self.agent_noise.sigma()
+    }
+
     /// [`Self::add_expert`] without touching the normalizer: for rows whose obs the
     /// normalizer already holds, such as demonstrations re-sent to a discriminator restored
     /// from a checkpoint.
@@ -220,7 +237,9 @@ impl Discriminator {
 
     /// One Adam step at learning rate `lr` (gradient norm clipped to `max_grad_norm`) on a
     /// balanced batch (half expert, label `1 − label_smoothing`; half agent, label 0) of BCE
-    /// on logits, minus the entropy bonus, plus the gradient penalty. Bumps
+    /// on logits, minus the entropy bonus, plus the gradient penalty. With `expert_noise` > 0
+    /// and an agent σ estimate, the expert rows' actions first get fresh Gaussian noise of
+    /// `expert_noise · σ̄` per value. Bumps
     /// [`Self::version`]. A non-finite gradient is refused ([`DiscError::Net`]) with the
     /// weights and moments unchanged.
     pub fn train_step_at(&mut self, lr: f64) -> Result<Metrics, DiscError> {
@@ -234,6 +253,7 @@ impl Discriminator {
         let (mut obs, mut act) = (Vec::new(), Vec::new());
         self.expert
             .sample_into(half, &mut self.rng, &mut obs, &mut act);
+        self.perturb_expert_actions(&mut act);
         self.agent
             .sample_into(half, &mut self.rng, &mut obs, &mut act);
         let n = 2 * half;
@@ -266,6 +286,20 @@ impl Discriminator {
         };
         tracing::debug!(?m, version = self.version, "discriminator step");
         Ok(m)
+    }
+
+    /// Adds `expert_noise · σ̄` Gaussian noise to every value of `act` (the expert half of a
+    /// batch), drawn from the batch sampler's rng; nothing while off or before any agent σ
+    /// estimate.
+    fn perturb_expert_actions(&mut self, act: &mut [f32]) {
+        let scale = self.cfg.settings.expert_noise;
+        let Some(sigma) = self.agent_noise.sigma().filter(|_| scale > 0.0) else {
+            return;
+        };
+        let std = (scale * sigma) as f32;
+        for a in act.iter_mut() {
+            *a += std * self.rng.sample::<f32, _>(StandardNormal);
+        }
     }
 
     /// Logits of D for raw `obs` [n, obs_dim] and `act` [n, act_dim] (actions clipped).

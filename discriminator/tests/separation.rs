@@ -200,3 +200,64 @@ fn label_smoothing_keeps_expert_d_below_its_target() {
     assert!(plain > 0.97, "{plain}");
     assert!((smoothed - 0.8).abs() < 0.05, "{smoothed}");
 }
+
+#[test]
+fn expert_noise_hides_the_agents_noise_level() {
+    // The expert always acts 0.4 on every joint; the agent acts like it on average but
+    // samples with σ 0.3, and sends the log-probabilities of its samples. Without `expert_noise`, D tells the noisy agent from the
+    // noiseless expert; with `expert_noise` 1 the expert rows get the agent's noise (σ read off
+    // the log-probabilities) and D on fresh agent rows stays near chance.
+    const SIGMA: f32 = 0.3;
+    let expert_act = |n: usize| vec![0.4f32; n * ACT];
+    let agent_rows = |rng: &mut ChaCha8Rng, n: usize| {
+        let o = obs_rows(rng, n);
+        let mut a = expert_act(n);
+        let mut logp = vec![0.0f32; n];
+        let norm = ACT as f32 * (SIGMA.ln() + 0.5 * std::f32::consts::TAU.ln());
+        for (row, lp) in a.chunks_exact_mut(ACT).zip(&mut logp) {
+            let mut quad = 0.0;
+            for x in row.iter_mut() {
+                let z = gaussian(rng);
+                *x += SIGMA * z;
+                quad += z * z;
+            }
+            *lp = -0.5 * quad - norm;
+        }
+        (o, a, logp)
+    };
+    let mean_agent_d = |expert_noise: f64| {
+        let mut d = Discriminator::new(DiscConfig {
+            seed: 6,
+            settings: DiscSettings {
+                lr: 2e-3,
+                batch: 256,
+                grad_penalty: 0.0,
+                entropy_bonus: 0.0,
+                expert_noise,
+                ..DiscSettings::default()
+            },
+            ..DiscConfig::default()
+        })
+        .expect("valid config");
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let eo = obs_rows(&mut rng, 10_000);
+        d.add_expert(&eo, &expert_act(10_000)).expect("fits");
+        for _ in 0..10 {
+            let (o, a, logp) = agent_rows(&mut rng, 1000);
+            d.add_agent(&o, &a).expect("fits");
+            d.observe_agent_log_prob(&logp);
+        }
+        let sigma = d.agent_sigma().expect("log-probabilities seen");
+        assert!((sigma / f64::from(SIGMA) - 1.0).abs() < 0.03, "σ estimate {sigma}");
+        for _ in 0..2000 {
+            d.train_step().expect("a step");
+        }
+        let (o, a, _) = agent_rows(&mut ChaCha8Rng::seed_from_u64(12), HELD_OUT);
+        let p = d.prob(&o, &a).expect("fits");
+        p.iter().map(|&x| f64::from(x)).sum::<f64>() / p.len() as f64
+    };
+    let (plain, matched) = (mean_agent_d(0.0), mean_agent_d(1.0));
+    eprintln!("mean D on held-out agent rows: {plain:.3} plain, {matched:.3} with expert_noise 1");
+    assert!(plain < 0.2, "{plain}");
+    assert!(matched > 0.4, "{matched}");
+}

@@ -102,6 +102,13 @@ variants=(
   # e^1.5 = 4.5 (SB3's "normalize the action space" puts sigma 1 at the full range).
   "logstd1|--init-log-std 1"
   "logstd1.5|--init-log-std 1.5"
+  # At sigma 4.5 half the runs found the far throws and half failed where D told the agent's wide
+  # noise from the demonstrations' narrow one (mean D on agent rows 0.003-0.08) and its reward
+  # narrowed the policy first. Here the expert rows get the agent's own noise as D trains
+  # (--disc-expert-noise 1: sigma read off the agent's log-probabilities), so D must judge where
+  # the actions are centred, not how spread they are.
+  "logstd1.5-enoise|--init-log-std 1.5 --disc-expert-noise 1"
+  "enoise|--disc-expert-noise 1"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"

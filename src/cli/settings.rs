@@ -208,6 +208,8 @@ pub struct DiscArgs {
     pub disc_anneal_lr: Option<bool>,
     #[arg(long, help = h("One-sided label smoothing: expert rows' target is 1 minus this (0 = off).", "disc.label_smoothing"))]
     pub disc_label_smoothing: Option<f64>,
+    #[arg(long, value_name = "X", help = h("Noise on the expert's actions as D trains, as a multiple of the agent's current action σ (1 = matched; 0 = off).", "disc.expert_noise"))]
+    pub disc_expert_noise: Option<f64>,
     #[arg(long, help = h("Most recent agent transitions the discriminator trains on.", "disc.agent_replay"))]
     pub disc_agent_replay: Option<usize>,
     #[arg(long, help = h("Discriminator gradient-penalty weight (0 = off).", "disc.grad_penalty"))]
@@ -231,6 +233,7 @@ impl DiscArgs {
         set(&mut d.steps_per_update, &self.disc_steps_per_update);
         set(&mut d.anneal_lr, &self.disc_anneal_lr);
         set(&mut d.label_smoothing, &self.disc_label_smoothing);
+        set(&mut d.expert_noise, &self.disc_expert_noise);
         set(&mut d.agent_replay, &self.disc_agent_replay);
         set(&mut d.grad_penalty, &self.grad_penalty);
         set(&mut d.entropy_bonus, &self.disc_entropy);
