@@ -13,6 +13,7 @@ run_5m() { "$bin" experiment paper --out "$out/thrower-5m" --tasks thrower --ste
 run_20m() { "$bin" experiment paper --out "$out/thrower-20m" --tasks thrower --steps 20000000 "$@"; }
 # Thrower at 5M with its policy starting at sigma 4.5 (log sigma 1.5; the default start is sigma 1).
 run_s45() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5.toml "$@"; }
+run_s45n() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5-enoise.toml "$@"; }
 part=${1:-all}
 case $part in
   1|all) run --tasks thrower --trajectories 15 --algos gail,trgail --seeds 2 ;;&
@@ -77,5 +78,16 @@ case $part in
   55|all) run_s45 --trajectories 15 --algos gail --seed-list 1 ;;&
   56|all) run_s45 --trajectories 15 --algos gail --seed-list 2 ;;&
   57|all) run_s45 --trajectories 15 --algos gail --seed-list 3 ;;&
+  # The same start with the expert's actions given the agent's noise as D trains (expert_noise 1).
+  58|all) run_s45n --trajectories 15,10,5,1 --algos trgail --seed-list 0 ;;&
+  59|all) run_s45n --trajectories 15,10,5,1 --algos trgail --seed-list 1 ;;&
+  60|all) run_s45n --trajectories 15,10,5,1 --algos trgail --seed-list 2 ;;&
+  61|all) run_s45n --trajectories 15,10,5,1 --algos trgail --seed-list 3 ;;&
+  62|all) run_s45n --trajectories 15,10,5,1 --algos trgail --seed-list 4 ;;&
+  63|all) run_s45n --trajectories 15 --algos gail --seed-list 0 ;;&
+  64|all) run_s45n --trajectories 15 --algos gail --seed-list 1 ;;&
+  65|all) run_s45n --trajectories 15 --algos gail --seed-list 2 ;;&
+  66|all) run_s45n --trajectories 15 --algos gail --seed-list 3 ;;&
+  67|all) run_s45n --trajectories 15 --algos gail --seed-list 4 ;;&
   *) ;;
 esac
