@@ -52,6 +52,10 @@ pub struct PpoConfig {
     /// The policy's log σ (every action dimension) at initialisation: 0 (σ = 1) as CleanRL;
     /// the TRGAIL authors' code starts at −1 (σ ≈ 0.37).
     pub init_log_std: f64,
+    /// A floor on the policy's log σ: after every Adam step, entries below it are raised to it,
+    /// so the policy cannot narrow past `σ = e^floor` (it acts with at least that much noise;
+    /// evaluation uses the mean). Unset: no floor.
+    pub min_log_std: Option<f64>,
 }
 
 impl Default for PpoConfig {
@@ -77,6 +81,7 @@ impl Default for PpoConfig {
             seed: 1,
             target_kl: None,
             init_log_std: 0.0,
+            min_log_std: None,
         }
     }
 }
@@ -150,6 +155,9 @@ impl PpoConfig {
         }
         if !(-5.0..=2.0).contains(&self.init_log_std) {
             return bad("init_log_std", "must be in [-5, 2] (σ from 0.0067 to 7.4)");
+        }
+        if self.min_log_std.is_some_and(|m| !(-5.0..=2.0).contains(&m) || m > self.init_log_std) {
+            return bad("min_log_std", "must be in [-5, 2] and at most init_log_std when set");
         }
         Ok(())
     }

@@ -205,6 +205,14 @@ impl HostNets {
         adam.value(self.log_std)
     }
 
+    /// Raises every entry of the policy's log σ below `floor` to it, in the optimizer's host
+    /// copy (PPO's `min_log_std`).
+    pub fn raise_log_std(&self, adam: &mut Adam, floor: f32) {
+        for s in adam.value_mut(self.log_std) {
+            *s = s.max(floor);
+        }
+    }
+
     /// The backward pass after [`Self::forward`]: from ∂L/∂μ `[rows × act]`, ∂L/∂V `[rows]`
     /// and ∂L/∂log σ `[act]` to every parameter's gradient, in the optimizer's order.
     ///

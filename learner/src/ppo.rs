@@ -356,6 +356,9 @@ impl Ppo {
                     }
                     other => other?,
                 };
+                if let Some(floor) = self.cfg.min_log_std {
+                    nets.raise_log_std(&mut self.adam, floor as f32);
+                }
                 tot.add(&mut t, |p| &mut p.optimizer_s);
                 for (s, x) in tot.sums.iter_mut().zip([
                     parts.pg,

@@ -103,3 +103,29 @@ fn ppo_learns_to_match_the_target() {
         "sampled reward only went from {first:.3} to {final_:.3}"
     );
 }
+
+/// `min_log_std` holds the policy's σ at its floor while the reward (concave in the action)
+/// pays it to narrow: without the floor the same run ends below it.
+#[test]
+fn the_log_std_floor_holds_while_the_policy_narrows() {
+    const FLOOR: f32 = -0.1;
+    let final_log_std = |min_log_std: Option<f64>| {
+        let cfg = PpoConfig { seed: 7, num_minibatches: 8, min_log_std, ..PpoConfig::default() };
+        let mut ppo = Ppo::new(cfg.clone(), cfg.net_spec(DIM as u32, DIM as u32)).unwrap();
+        let mut actors = [Envs::new("actor-0", 1), Envs::new("actor-1", 2)];
+        let updates = 20;
+        for u in 0..updates {
+            let (fragments, rewards) = collect(&ppo, &mut actors);
+            ppo.update(&fragments, &rewards, u as f64 / updates as f64).unwrap();
+        }
+        let log_std: Vec<f32> = policy_of(&ppo).net().log_std().to_vec1().unwrap();
+        log_std
+    };
+    let (free, floored) = (final_log_std(None), final_log_std(Some(f64::from(FLOOR))));
+    eprintln!("log σ after 20 updates: {free:?} free, {floored:?} with the floor {FLOOR}");
+    assert!(free.iter().all(|&s| s < FLOOR), "{free:?}");
+    assert!(floored.iter().all(|&s| s == FLOOR), "{floored:?}");
+    let bad = PpoConfig { min_log_std: Some(0.5), ..PpoConfig::default() };
+    let err = Ppo::new(bad.clone(), bad.net_spec(2, 2)).unwrap_err().to_string();
+    assert!(err.contains("min_log_std"), "{err}");
+}

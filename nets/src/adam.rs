@@ -151,6 +151,12 @@ impl Adam {
         &self.params[i].value
     }
 
+    /// Parameter `i`'s host values, to change in place between steps (a projection such as a
+    /// bound on some entries); [`Self::write_vars`] carries them to the variable.
+    pub fn value_mut(&mut self, i: usize) -> &mut [f32] {
+        &mut self.params[i].value
+    }
+
     /// The positions of each layer's `(weight, bias)` in `tensors` (consecutive pairs, as
     /// [`mlp_tensors`](trgail_proto::mlp_tensors) lists them), for [`Self::layer_params`].
     pub fn layer_positions(&self, tensors: &[(String, Vec<usize>)]) -> Result<Vec<(usize, usize)>, NetError> {

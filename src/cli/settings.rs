@@ -172,6 +172,8 @@ pub struct AlgoArgs {
     pub ent_coef: Option<f64>,
     #[arg(long, allow_hyphen_values = true, help = h("The policy's initial log σ per action dimension (-1: σ ≈ 0.37, as the TRGAIL authors' code).", "ppo.init_log_std"))]
     pub init_log_std: Option<f64>,
+    #[arg(long, allow_hyphen_values = true, help = h("A floor on the policy's log σ, held through the run (unset: none; 0.5: σ never below 1.65).", "ppo.min_log_std"))]
+    pub min_log_std: Option<f64>,
 }
 
 impl AlgoArgs {
@@ -192,6 +194,9 @@ impl AlgoArgs {
         set(&mut c.ppo.anneal_lr, &self.anneal_lr);
         set(&mut c.ppo.ent_coef, &self.ent_coef);
         set(&mut c.ppo.init_log_std, &self.init_log_std);
+        if let Some(m) = self.min_log_std {
+            c.ppo.min_log_std = Some(m);
+        }
     }
 }
 
