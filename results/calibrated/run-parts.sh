@@ -13,6 +13,7 @@ run_5m() { "$bin" experiment paper --out "$out/thrower-5m" --tasks thrower --ste
 run_20m() { "$bin" experiment paper --out "$out/thrower-20m" --tasks thrower --steps 20000000 "$@"; }
 # Thrower at 5M with its policy starting at sigma 4.5 (log sigma 1.5; the default start is sigma 1).
 run_s45() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5.toml "$@"; }
+run_s45f() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise-floor" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5-enoise-floor.toml "$@"; }
 run_s45n() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5-enoise.toml "$@"; }
 part=${1:-all}
 case $part in
@@ -89,5 +90,17 @@ case $part in
   65|all) run_s45n --trajectories 15 --algos gail --seed-list 2 ;;&
   66|all) run_s45n --trajectories 15 --algos gail --seed-list 3 ;;&
   67|all) run_s45n --trajectories 15 --algos gail --seed-list 4 ;;&
+  # And with a floor on the policy's log sigma at 0.5 (sigma 1.65): TRGAIL's row, GAIL, PPO.
+  68|all) run_s45f --trajectories 15,10,5,1 --algos trgail --seed-list 0 ;;&
+  69|all) run_s45f --trajectories 15,10,5,1 --algos trgail --seed-list 1 ;;&
+  70|all) run_s45f --trajectories 15,10,5,1 --algos trgail --seed-list 2 ;;&
+  71|all) run_s45f --trajectories 15,10,5,1 --algos trgail --seed-list 3 ;;&
+  72|all) run_s45f --trajectories 15,10,5,1 --algos trgail --seed-list 4 ;;&
+  73|all) run_s45f --trajectories 15 --algos gail --seed-list 0 ;;&
+  74|all) run_s45f --trajectories 15 --algos gail --seed-list 1 ;;&
+  75|all) run_s45f --trajectories 15 --algos gail --seed-list 2 ;;&
+  76|all) run_s45f --trajectories 15 --algos gail --seed-list 3 ;;&
+  77|all) run_s45f --trajectories 15 --algos gail --seed-list 4 ;;&
+  78|all) run_s45f --trajectories 15 --algos ppo --seeds 3 ;;&
   *) ;;
 esac
