@@ -15,9 +15,13 @@ def budget_of(path):
 # the default policy start (σ 1) before one with another start (thrower-5m-sigma4.5).
 LABELS = {
     "thrower-5m-sigma4.5": "policy σ starting at 4.5 instead of the default 1",
+    "thrower-5m-sigma4.5-enoise": "σ starting at 4.5, the expert's actions given the agent's noise in D (`expert_noise` 1)",
+    "thrower-5m-sigma4.5-enoise-floor": "as the one above, with the policy's log σ held at or above 0.5 (`min_log_std`)",
 }
+ORDER = list(LABELS)
 tables = [here / "paper-table.md"] + sorted(
-    here.glob("*/paper-table.md"), key=lambda p: (budget_of(p), p.parent.name in LABELS)
+    here.glob("*/paper-table.md"),
+    key=lambda p: (budget_of(p), ORDER.index(p.parent.name) + 1 if p.parent.name in LABELS else 0),
 )
 blocks = []
 for path in tables:
