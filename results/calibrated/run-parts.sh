@@ -102,5 +102,7 @@ case $part in
   76|all) run_s45f --trajectories 15 --algos gail --seed-list 3 ;;&
   77|all) run_s45f --trajectories 15 --algos gail --seed-list 4 ;;&
   78|all) run_s45f --trajectories 15 --algos ppo --seeds 3 ;;&
+  # The sigma 4.5 GAIL row's fifth seed (parts 54-57 hold seeds 0-3).
+  79|all) run_s45 --trajectories 15 --algos gail --seed-list 4 ;;&
   *) ;;
 esac
