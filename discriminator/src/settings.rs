@@ -87,7 +87,9 @@ pub struct DiscSettings {
     /// its actors send; see `AgentNoise`), in raw action units before D's clipping and
     /// scaling. At 1 both sides carry the agent's sampling noise, so D cannot tell them
     /// apart by noise level alone and must look at where the actions are centred; with
-    /// sampled demonstrations the expert side also keeps its own noise. 0 = off.
+    /// sampled demonstrations the expert side also keeps its own noise. 0 = off. The σ
+    /// estimate is not checkpointed: a restored discriminator takes it afresh from the next
+    /// fragment, so with this on a resumed run is not bit-identical to an uninterrupted one.
     pub expert_noise: f64,
 }
 
