@@ -9,8 +9,7 @@
 //! `σ̄ = exp(Σ_j log σ_j / A)`, without the policy's weights or means: the standard error over a
 //! 512-row fragment is about 0.01 in `log σ̄` for `A` = 7.
 
-/// `ln 2π`.
-const LN_2PI: f64 = 1.837_877_066_409_345_5;
+use trgail_nets::LN_2PI;
 
 /// Rows over which the estimate is averaged: newer fragments replace older ones at this pace,
 /// about one PPO update's worth of samples, so the estimate follows the policy's latest σ.

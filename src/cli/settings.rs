@@ -172,7 +172,7 @@ pub struct AlgoArgs {
     pub ent_coef: Option<f64>,
     #[arg(long, allow_hyphen_values = true, help = h("The policy's initial log σ per action dimension (-1: σ ≈ 0.37, as the TRGAIL authors' code).", "ppo.init_log_std"))]
     pub init_log_std: Option<f64>,
-    #[arg(long, allow_hyphen_values = true, help = h("A floor on the policy's log σ, held through the run (unset: none; 0.5: σ never below 1.65).", "ppo.min_log_std"))]
+    #[arg(long, allow_hyphen_values = true, value_name = "LOG_STD", help = help_for("A floor on the policy's log σ, held through the run (0.5: σ never below 1.65).", "ppo.min_log_std", "no floor"))]
     pub min_log_std: Option<f64>,
 }
 
@@ -194,9 +194,7 @@ impl AlgoArgs {
         set(&mut c.ppo.anneal_lr, &self.anneal_lr);
         set(&mut c.ppo.ent_coef, &self.ent_coef);
         set(&mut c.ppo.init_log_std, &self.init_log_std);
-        if let Some(m) = self.min_log_std {
-            c.ppo.min_log_std = Some(m);
-        }
+        set(&mut c.ppo.min_log_std, &self.min_log_std.map(Some));
     }
 }
 
