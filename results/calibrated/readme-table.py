@@ -12,7 +12,7 @@ def budget_of(path):
 
 
 # The grids beside the main one by budget (thrower-5m before thrower-20m), each 5M grid with
-# the default policy start (σ 1) before one with another start (thrower-5m-sigma4.5).
+# the default policy start (σ 1) before the σ 4.5 ones, in the order LABELS lists them.
 LABELS = {
     "thrower-5m-sigma4.5": "policy σ starting at 4.5 instead of the default 1",
     "thrower-5m-sigma4.5-enoise": "σ starting at 4.5, the expert's actions given the agent's noise in D (`expert_noise` 1)",
