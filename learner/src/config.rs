@@ -56,6 +56,14 @@ pub struct PpoConfig {
     /// so the policy cannot narrow past `σ = e^floor` (it acts with at least that much noise;
     /// evaluation uses the mean). Unset: no floor.
     pub min_log_std: Option<f64>,
+    /// Where the floor starts to fall: with `min_log_std` set, the floor holds until this
+    /// fraction (0..1) of the run, then falls linearly to `min_log_std_end` at its end, so a
+    /// policy held wide while it explores may narrow onto what it found (see
+    /// [`Self::min_log_std_at`]). Unset: the floor holds through the run.
+    pub min_log_std_release: Option<f64>,
+    /// The floor's value at the end of the run when `min_log_std_release` is set (default −5,
+    /// the lowest log σ allowed: no floor left).
+    pub min_log_std_end: f64,
 }
 
 impl Default for PpoConfig {
@@ -82,6 +90,8 @@ impl Default for PpoConfig {
             target_kl: None,
             init_log_std: 0.0,
             min_log_std: None,
+            min_log_std_release: None,
+            min_log_std_end: -5.0,
         }
     }
 }
@@ -100,6 +110,22 @@ impl PpoConfig {
         } else {
             self.learning_rate
         }
+    }
+
+    /// The floor on log σ when `progress` (0..=1, clamped) of the run is done: `min_log_std`
+    /// until `min_log_std_release`, then linear to `min_log_std_end` at the end; `None`
+    /// without a floor.
+    pub fn min_log_std_at(&self, progress: f64) -> Option<f64> {
+        let floor = self.min_log_std?;
+        let Some(release) = self.min_log_std_release else {
+            return Some(floor);
+        };
+        let p = if progress.is_finite() { progress.clamp(0.0, 1.0) } else { 0.0 };
+        if p <= release {
+            return Some(floor);
+        }
+        let fall = (p - release) / (1.0 - release);
+        Some(floor + (self.min_log_std_end - floor) * fall)
     }
 
     /// The network architecture for these dimensions (tanh, `hidden`).
@@ -159,6 +185,17 @@ impl PpoConfig {
         if self.min_log_std.is_some_and(|m| !(-5.0..=2.0).contains(&m) || m > self.init_log_std) {
             return bad("min_log_std", "must be in [-5, 2] and at most init_log_std when set");
         }
+        if let Some(release) = self.min_log_std_release {
+            if self.min_log_std.is_none() {
+                return bad("min_log_std_release", "needs min_log_std (there is no floor to release)");
+            }
+            if !(0.0..1.0).contains(&release) {
+                return bad("min_log_std_release", "must be in [0, 1): the fraction of the run the floor holds");
+            }
+        }
+        if !(-5.0..=2.0).contains(&self.min_log_std_end) {
+            return bad("min_log_std_end", "must be in [-5, 2]");
+        }
         Ok(())
     }
 }
@@ -193,6 +230,28 @@ mod tests {
             ..c
         };
         assert_eq!(fixed.learning_rate_at(0.9), 3e-4);
+    }
+
+    #[test]
+    fn the_floor_holds_then_falls_linearly_to_its_end_value() {
+        let held = PpoConfig { init_log_std: 1.5, min_log_std: Some(0.5), ..PpoConfig::default() };
+        assert_eq!(PpoConfig::default().min_log_std_at(0.3), None);
+        assert_eq!(held.min_log_std_at(0.99), Some(0.5));
+        let released = PpoConfig { min_log_std_release: Some(0.6), min_log_std_end: -1.5, ..held.clone() };
+        released.validate().unwrap();
+        assert_eq!(released.min_log_std_at(0.0), Some(0.5));
+        assert_eq!(released.min_log_std_at(0.6), Some(0.5));
+        assert!((released.min_log_std_at(0.8).unwrap() - -0.5).abs() < 1e-12);
+        assert_eq!(released.min_log_std_at(1.0), Some(-1.5));
+        assert_eq!(released.min_log_std_at(f64::NAN), Some(0.5));
+        let field = |c: PpoConfig| match c.validate() {
+            Err(LearnerError::Config { field, .. }) => field,
+            other => panic!("{other:?}"),
+        };
+        let no_floor = PpoConfig { min_log_std_release: Some(0.5), ..PpoConfig::default() };
+        assert_eq!(field(no_floor), "min_log_std_release");
+        assert_eq!(field(PpoConfig { min_log_std_release: Some(1.0), ..held.clone() }), "min_log_std_release");
+        assert_eq!(field(PpoConfig { min_log_std_end: -6.0, ..held }), "min_log_std_end");
     }
 
     #[test]

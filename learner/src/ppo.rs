@@ -266,7 +266,8 @@ impl Ppo {
         let batch = prep.build(fragments, rewards, n, &mut scaler)?;
         let (prep_s, prep_cpu_s) = clock.lap();
         let lr = self.cfg.learning_rate_at(progress);
-        let mut metrics = self.optimize(&batch, lr)?;
+        let floor = self.cfg.min_log_std_at(progress);
+        let mut metrics = self.optimize(&batch, lr, floor)?;
         metrics.times.prep_s = prep_s;
         metrics.cpu_times.prep_s = prep_cpu_s;
         metrics.explained_variance = batch.explained_variance;
@@ -278,9 +279,10 @@ impl Ppo {
     }
 
     /// Step 5: the epochs of minibatch updates, on the optimizer's host copy of the weights,
-    /// which reaches the variables once at the end (also when a step was refused).
-    fn optimize(&mut self, b: &Batch, lr: f64) -> Result<UpdateMetrics, LearnerError> {
-        let totals = self.epochs(b, lr);
+    /// which reaches the variables once at the end (also when a step was refused); `floor`
+    /// is this update's floor on log σ, if any.
+    fn optimize(&mut self, b: &Batch, lr: f64, floor: Option<f64>) -> Result<UpdateMetrics, LearnerError> {
+        let totals = self.epochs(b, lr, floor);
         self.adam.write_vars()?;
         let EpochTotals { sums, steps, epochs, times, cpu_times, .. } = totals?;
         let mean = |s: f64| s / steps.max(1) as f64;
@@ -303,7 +305,7 @@ impl Ppo {
     }
 
     /// The epochs' minibatch steps (see [`Self::optimize`]).
-    fn epochs(&mut self, b: &Batch, lr: f64) -> Result<EpochTotals, LearnerError> {
+    fn epochs(&mut self, b: &Batch, lr: f64, floor: Option<f64>) -> Result<EpochTotals, LearnerError> {
         let nets = &mut self.nets;
         let n = b.advantages.len();
         let coefs = LossCoefs::from(&self.cfg);
@@ -356,7 +358,7 @@ impl Ppo {
                     }
                     other => other?,
                 };
-                if let Some(floor) = self.cfg.min_log_std {
+                if let Some(floor) = floor {
                     nets.raise_log_std(&mut self.adam, floor as f32);
                 }
                 tot.add(&mut t, |p| &mut p.optimizer_s);

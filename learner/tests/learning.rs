@@ -105,12 +105,13 @@ fn ppo_learns_to_match_the_target() {
 }
 
 /// `min_log_std` holds the policy's σ at its floor while the reward (concave in the action)
-/// pays it to narrow: without the floor the same run ends below it.
+/// pays it to narrow: without the floor the same run ends below it, and with the floor
+/// released halfway (`min_log_std_release`) it ends below the floor again.
 #[test]
 fn the_log_std_floor_holds_while_the_policy_narrows() {
     const FLOOR: f32 = -0.1;
-    let final_log_std = |min_log_std: Option<f64>| {
-        let cfg = PpoConfig { seed: 7, num_minibatches: 8, min_log_std, ..PpoConfig::default() };
+    let final_log_std = |floor: PpoConfig| {
+        let cfg = PpoConfig { seed: 7, num_minibatches: 8, ..floor };
         let mut ppo = Ppo::new(cfg.clone(), cfg.net_spec(DIM as u32, DIM as u32)).unwrap();
         let mut actors = [Envs::new("actor-0", 1), Envs::new("actor-1", 2)];
         let updates = 20;
@@ -121,10 +122,14 @@ fn the_log_std_floor_holds_while_the_policy_narrows() {
         let log_std: Vec<f32> = policy_of(&ppo).net().log_std().to_vec1().unwrap();
         log_std
     };
-    let (free, floored) = (final_log_std(None), final_log_std(Some(f64::from(FLOOR))));
-    eprintln!("log σ after 20 updates: {free:?} free, {floored:?} with the floor {FLOOR}");
+    let held = PpoConfig { min_log_std: Some(f64::from(FLOOR)), ..PpoConfig::default() };
+    let released = PpoConfig { min_log_std_release: Some(0.5), ..held.clone() };
+    let (free, floored) = (final_log_std(PpoConfig::default()), final_log_std(held));
+    let after_release = final_log_std(released);
+    eprintln!("log σ after 20 updates: {free:?} free, {floored:?} with the floor {FLOOR}, {after_release:?} with it released at update 10");
     assert!(free.iter().all(|&s| s < FLOOR), "{free:?}");
     assert!(floored.iter().all(|&s| s == FLOOR), "{floored:?}");
+    assert!(after_release.iter().all(|&s| s < FLOOR), "{after_release:?}");
     let bad = PpoConfig { min_log_std: Some(0.5), ..PpoConfig::default() };
     let err = Ppo::new(bad.clone(), bad.net_spec(2, 2)).unwrap_err().to_string();
     assert!(err.contains("min_log_std"), "{err}");

@@ -14,6 +14,7 @@ run_20m() { "$bin" experiment paper --out "$out/thrower-20m" --tasks thrower --s
 # Thrower at 5M with its policy starting at sigma 4.5 (log sigma 1.5; the default start is sigma 1).
 run_s45() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5.toml "$@"; }
 run_s45f() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise-floor" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5-enoise-floor.toml "$@"; }
+run_s45r() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise-floor-release" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5-enoise-floor-release.toml "$@"; }
 run_s45n() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5-enoise.toml "$@"; }
 part=${1:-all}
 case $part in
@@ -104,5 +105,12 @@ case $part in
   78|all) run_s45f --trajectories 15 --algos ppo --seeds 3 ;;&
   # The sigma 4.5 GAIL row's fifth seed (parts 54-57 hold seeds 0-3).
   79|all) run_s45 --trajectories 15 --algos gail --seed-list 4 ;;&
+  # The floor released over the second half of the run (to log sigma -1 at the end): TRGAIL's row,
+  # the seeds that failed under the held floor first.
+  80|all) run_s45r --trajectories 15,10,5,1 --algos trgail --seed-list 3 ;;&
+  81|all) run_s45r --trajectories 15,10,5,1 --algos trgail --seed-list 1 ;;&
+  82|all) run_s45r --trajectories 15,10,5,1 --algos trgail --seed-list 2 ;;&
+  83|all) run_s45r --trajectories 15,10,5,1 --algos trgail --seed-list 0 ;;&
+  84|all) run_s45r --trajectories 15,10,5,1 --algos trgail --seed-list 4 ;;&
   *) ;;
 esac

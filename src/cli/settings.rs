@@ -172,8 +172,12 @@ pub struct AlgoArgs {
     pub ent_coef: Option<f64>,
     #[arg(long, allow_hyphen_values = true, help = h("The policy's initial log σ per action dimension (-1: σ ≈ 0.37, as the TRGAIL authors' code).", "ppo.init_log_std"))]
     pub init_log_std: Option<f64>,
-    #[arg(long, allow_hyphen_values = true, value_name = "LOG_STD", help = help_for("A floor on the policy's log σ, held through the run (0.5: σ never below 1.65).", "ppo.min_log_std", "no floor"))]
+    #[arg(long, allow_hyphen_values = true, value_name = "LOG_STD", help = help_for("A floor on the policy's log σ (0.5: σ never below 1.65); held through the run unless --min-log-std-release.", "ppo.min_log_std", "no floor"))]
     pub min_log_std: Option<f64>,
+    #[arg(long, value_name = "FRACTION", help = help_for("Release the σ floor: hold it for this fraction of the run, then lower it linearly to --min-log-std-end.", "ppo.min_log_std_release", "held through the run"))]
+    pub min_log_std_release: Option<f64>,
+    #[arg(long, allow_hyphen_values = true, value_name = "LOG_STD", help = h("The σ floor's value at the end of the run when it is released.", "ppo.min_log_std_end"))]
+    pub min_log_std_end: Option<f64>,
 }
 
 impl AlgoArgs {
@@ -195,6 +199,8 @@ impl AlgoArgs {
         set(&mut c.ppo.ent_coef, &self.ent_coef);
         set(&mut c.ppo.init_log_std, &self.init_log_std);
         set(&mut c.ppo.min_log_std, &self.min_log_std.map(Some));
+        set(&mut c.ppo.min_log_std_release, &self.min_log_std_release.map(Some));
+        set(&mut c.ppo.min_log_std_end, &self.min_log_std_end);
     }
 }
 
