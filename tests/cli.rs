@@ -211,6 +211,16 @@ fn train_config_file_reruns_and_bad_configs_are_refused() {
     for k in ["best_score", "final_score", "env_steps", "wall_s", "env_steps_per_s"] {
         assert!(summary[k].is_number(), "{k}: {summary}");
     }
+    // The best policy is chosen between the training-best and the final one on episodes of
+    // its own (other seeds than the reported evaluation's), and its reported score is its
+    // reporting evaluation's.
+    let sel = &summary["selection"];
+    let names: Vec<&str> = sel["candidates"].as_array().unwrap().iter().map(|c| c["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["training_best", "final"], "{sel}");
+    assert_eq!(sel["seed"], 2_000_003, "{sel}");
+    let winner = &sel["candidates"][sel["chosen"].as_u64().unwrap() as usize];
+    assert_eq!(winner["version"], summary["best_version"], "{sel}");
+    assert_eq!(summary["best_score"], summary["best_eval"]["mean_score"], "{summary}");
     let bad = temp_file("bad.toml", "task = \"pusher\"\nlearning_rat = 3\n");
     assert_clean_error(&["train", "--config", &bad], "learning_rat");
     assert_clean_error(&["train", "--config", "/no/such/config.toml"], "/no/such/config.toml");

@@ -4,6 +4,7 @@
 use super::evaluate::{evaluate, EvalPlan, EvalResult};
 use super::monitor::Monitor;
 use super::plot::write_curve;
+use super::select::{select, FINAL, TRAINING_BEST};
 use super::{Role, RunContext};
 use crate::config::TrainConfig;
 use crate::policy_file;
@@ -192,16 +193,22 @@ impl Role for LearnerRole {
         monitor.finish();
         let ckpt = self.run_dir.join("checkpoints");
         let final_snap = self.service.ppo().snapshot(self.bus.header())?;
-        let (best_snap, best_train) = match &monitor.best {
+        let (train_best, best_train) = match &monitor.best {
             Some(b) => (decode::<PolicySnapshot>(&b.snapshot)?, Some(b.score)),
             None => (final_snap.clone(), None),
         };
         let cfg = &self.cfg;
+        let episodes = cfg.eval_episodes.max(1);
+        let selection = select(&self.tm, &[(TRAINING_BEST, &train_best), (FINAL, &final_snap)], episodes, cfg.seed)?;
         let eval = |snap: &PolicySnapshot| -> anyhow::Result<EvalResult> {
-            evaluate(&self.tm, snap, EvalPlan::deterministic(cfg.eval_episodes.max(1), 1_000_000 + cfg.seed))
+            evaluate(&self.tm, snap, EvalPlan::deterministic(episodes, 1_000_000 + cfg.seed))
         };
         let final_eval = eval(&final_snap)?;
-        let best_eval = eval(&best_snap)?;
+        let (best_snap, best_eval) = if selection.winner().version == final_snap.version {
+            (final_snap.clone(), final_eval.clone())
+        } else {
+            (train_best.clone(), eval(&train_best)?)
+        };
         let extra = |e: &EvalResult| -> BTreeMap<String, String> {
             BTreeMap::from([
                 ("task".to_string(), cfg.task.clone()),
@@ -216,10 +223,11 @@ impl Role for LearnerRole {
             "task": cfg.task,
             "algo": cfg.algo,
             "reward": cfg.reward,
-            "best_score": final_eval.mean_score.max(best_eval.mean_score),
+            "best_score": best_eval.mean_score,
             "final_score": final_eval.mean_score,
             "best_version": best_snap.version,
             "best_training_score": best_train,
+            "selection": selection,
             "final_eval": final_eval,
             "best_eval": best_eval,
             "env_steps": summary.env_steps,

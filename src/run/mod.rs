@@ -8,7 +8,8 @@
 //! - [`learner`]: PPO over zenoh and the run's files (config.toml, checkpoints/, metrics.csv,
 //!   summary.json, curve.svg), with [`monitor`] (metrics, progress bar) and [`plot`];
 //! - [`discriminator`], [`expert_stream`], [`actor`], [`recorder`]: the other roles;
-//! - [`evaluate`]: deterministic evaluation of a snapshot; [`cpu`], [`counters`]: the roles' CPU seconds,
+//! - [`evaluate`]: deterministic evaluation of a snapshot; [`select`]: which of the training-best
+//!   and final policies a run reports as its best, chosen on episodes of its own; [`cpu`], [`counters`]: the roles' CPU seconds,
 //!   instructions, cycles and context switches.
 
 pub mod actor;
@@ -25,6 +26,7 @@ pub mod monitor;
 pub mod plot;
 pub mod recorder;
 mod role;
+pub mod select;
 mod start;
 mod watch;
 

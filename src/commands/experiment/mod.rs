@@ -145,6 +145,15 @@ fn check_cell(path: &Path, spec: &RunSpec, cfg: &TrainConfig) -> CellStatus {
     }
 }
 
+/// A cell's status just before it would run: another process (a part run beside this one)
+/// may have finished it since the plan was made, so a cell not cached then is looked at again.
+fn recheck(planned: CellStatus, path: &Path, spec: &RunSpec, cfg: &TrainConfig) -> CellStatus {
+    match planned {
+        CellStatus::Cached(r) => CellStatus::Cached(r),
+        _ => check_cell(path, spec, cfg),
+    }
+}
+
 /// `trgail experiment paper`.
 pub fn paper(args: &PaperArgs) -> anyhow::Result<()> {
     let base = base_config(args)?;
@@ -163,6 +172,7 @@ pub fn paper(args: &PaperArgs) -> anyhow::Result<()> {
     let mut failed = Vec::new();
     for (i, ((spec, cfg), status)) in runs.iter().zip(statuses).enumerate() {
         let line = format!("[{}/{total}] {} ...", i + 1, spec.label());
+        let status = recheck(status, &cell_path(&args.out, spec), spec, cfg);
         match status {
             CellStatus::Cached(r) => {
                 eprintln!("{line} cached (score {:.1})", r.score);
@@ -475,6 +485,20 @@ mod tests {
         let bad = serde_json::json!({"final_eval": {"mean_score": 1.0}, "env_steps": 1, "wall_s": 1.0});
         let err = CellRecord::from_run(&spec, &cfg, Path::new("x"), &bad, Ok(String::new())).unwrap_err();
         assert!(err.to_string().contains("best_eval.mean_score"), "{err}");
+    }
+
+    #[test]
+    fn experiment_a_cell_finished_meanwhile_is_not_run_again() {
+        let spec = RunSpec { task: Task::Pusher, algo: Algo::Trgail, variant: None, trajectories: 1, seed: 0 };
+        let cfg = spec.config(&TrainConfig { steps: 1000, record: false, ..TrainConfig::default() });
+        let path = std::env::temp_dir().join(format!("trgail-recheck-{}.json", std::process::id()));
+        let _ = std::fs::remove_file(&path);
+        assert_eq!(recheck(CellStatus::Missing, &path, &spec, &cfg), CellStatus::Missing);
+        let rec = record("pusher", Algo::Trgail, 1, 0, 60.0, None);
+        std::fs::write(&path, serde_json::to_string(&rec).unwrap()).unwrap();
+        assert_eq!(recheck(CellStatus::Missing, &path, &spec, &cfg), CellStatus::Cached(Box::new(rec)));
+        assert!(matches!(recheck(CellStatus::Corrupt("half".into()), &path, &spec, &cfg), CellStatus::Cached(_)));
+        std::fs::remove_file(&path).unwrap();
     }
 
     #[test]
