@@ -109,6 +109,10 @@ variants=(
   # the actions are centred, not how spread they are.
   "logstd1.5-enoise|--init-log-std 1.5 --disc-expert-noise 1"
   "enoise|--disc-expert-noise 1"
+  # The floor on log sigma (0.5) without the matched expert noise: which of the two lifted the
+  # 10- and 15-trajectory Thrower cells, and whether GAIL, which the matched noise left at 0,
+  # finds the far throws when only the policy's early narrowing is stopped.
+  "logstd1.5-floor|--init-log-std 1.5 --min-log-std 0.5"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"
