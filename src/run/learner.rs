@@ -4,7 +4,7 @@
 use super::evaluate::{evaluate, EvalPlan, EvalResult};
 use super::monitor::Monitor;
 use super::plot::write_curve;
-use super::select::{select, FINAL, TRAINING_BEST};
+use super::select::{select, FINAL, REPORT_SEED_OFFSET, TRAINING_BEST};
 use super::{Role, RunContext};
 use crate::config::TrainConfig;
 use crate::policy_file;
@@ -201,7 +201,7 @@ impl Role for LearnerRole {
         let episodes = cfg.eval_episodes.max(1);
         let selection = select(&self.tm, &[(TRAINING_BEST, &train_best), (FINAL, &final_snap)], episodes, cfg.seed)?;
         let eval = |snap: &PolicySnapshot| -> anyhow::Result<EvalResult> {
-            evaluate(&self.tm, snap, EvalPlan::deterministic(episodes, 1_000_000 + cfg.seed))
+            evaluate(&self.tm, snap, EvalPlan::deterministic(episodes, REPORT_SEED_OFFSET + cfg.seed))
         };
         let final_eval = eval(&final_snap)?;
         let (best_snap, best_eval) = if selection.winner().version == final_snap.version {

@@ -13,8 +13,10 @@ use std::sync::Arc;
 use trgail_actor::TaskModel;
 use trgail_proto::PolicySnapshot;
 
-/// Offset of the selection episodes' seeds from the run's seed (the reporting evaluation's
-/// is 1,000,000).
+/// Offset of the reporting evaluation's episode seeds from the run's seed.
+pub const REPORT_SEED_OFFSET: u64 = 1_000_000;
+/// Offset of the selection episodes' seeds from the run's seed (apart from the reporting
+/// ones for any number of episodes below a million).
 pub const SELECTION_SEED_OFFSET: u64 = 2_000_000;
 
 /// The name of the candidate whose training episodes scored best.
