@@ -221,6 +221,8 @@ fn train_config_file_reruns_and_bad_configs_are_refused() {
     let winner = &sel["candidates"][sel["chosen"].as_u64().unwrap() as usize];
     assert_eq!(winner["version"], summary["best_version"], "{sel}");
     assert_eq!(summary["best_score"], summary["best_eval"]["mean_score"], "{summary}");
+    assert_eq!(winner["report_score"], summary["best_score"], "{sel}");
+    assert_eq!(sel["candidates"][1]["report_score"], summary["final_score"], "{sel}");
     let bad = temp_file("bad.toml", "task = \"pusher\"\nlearning_rat = 3\n");
     assert_clean_error(&["train", "--config", &bad], "learning_rat");
     assert_clean_error(&["train", "--config", "/no/such/config.toml"], "/no/such/config.toml");

@@ -14,6 +14,8 @@ run_20m() { "$bin" experiment paper --out "$out/thrower-20m" --tasks thrower --s
 # Thrower at 5M with its policy starting at sigma 4.5 (log sigma 1.5; the default start is sigma 1).
 run_s45() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5.toml "$@"; }
 run_s45f() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise-floor" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5-enoise-floor.toml "$@"; }
+# Thrower at 5M with the defaults again, the best policy now chosen on selection episodes of its own.
+run_sel() { "$bin" experiment paper --out "$out/thrower-5m-selected" --tasks thrower --steps 5000000 "$@"; }
 run_s45r() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise-floor-release" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5-enoise-floor-release.toml "$@"; }
 run_s45n() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5-enoise.toml "$@"; }
 part=${1:-all}
@@ -112,5 +114,12 @@ case $part in
   82|all) run_s45r --trajectories 15,10,5,1 --algos trgail --seed-list 2 ;;&
   83|all) run_s45r --trajectories 15,10,5,1 --algos trgail --seed-list 0 ;;&
   84|all) run_s45r --trajectories 15,10,5,1 --algos trgail --seed-list 4 ;;&
+  # The default grid's 15- and 10-trajectory TRGAIL cells again, with the best policy chosen
+  # between the training-best and the final one on selection episodes (both reported).
+  85|all) run_sel --trajectories 15,10 --algos trgail --seed-list 0 ;;&
+  86|all) run_sel --trajectories 15,10 --algos trgail --seed-list 1 ;;&
+  87|all) run_sel --trajectories 15,10 --algos trgail --seed-list 2 ;;&
+  88|all) run_sel --trajectories 15,10 --algos trgail --seed-list 3 ;;&
+  89|all) run_sel --trajectories 15,10 --algos trgail --seed-list 4 ;;&
   *) ;;
 esac

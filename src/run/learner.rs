@@ -199,15 +199,18 @@ impl Role for LearnerRole {
         };
         let cfg = &self.cfg;
         let episodes = cfg.eval_episodes.max(1);
-        let selection = select(&self.tm, &[(TRAINING_BEST, &train_best), (FINAL, &final_snap)], episodes, cfg.seed)?;
+        let mut selection = select(&self.tm, &[(TRAINING_BEST, &train_best), (FINAL, &final_snap)], episodes, cfg.seed)?;
         let eval = |snap: &PolicySnapshot| -> anyhow::Result<EvalResult> {
             evaluate(&self.tm, snap, EvalPlan::deterministic(episodes, REPORT_SEED_OFFSET + cfg.seed))
         };
         let final_eval = eval(&final_snap)?;
+        let train_best_eval = if train_best.version == final_snap.version { final_eval.clone() } else { eval(&train_best)? };
+        selection.candidates[0].report_score = Some(train_best_eval.mean_score);
+        selection.candidates[1].report_score = Some(final_eval.mean_score);
         let (best_snap, best_eval) = if selection.winner().version == final_snap.version {
             (final_snap.clone(), final_eval.clone())
         } else {
-            (train_best.clone(), eval(&train_best)?)
+            (train_best.clone(), train_best_eval)
         };
         let extra = |e: &EvalResult| -> BTreeMap<String, String> {
             BTreeMap::from([

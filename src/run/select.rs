@@ -33,6 +33,9 @@ pub struct Candidate {
     pub version: u64,
     /// Mean deterministic score on the selection episodes.
     pub selection_score: f64,
+    /// Its mean score on the reporting episodes, once the caller has run them (both
+    /// candidates are reported, so a run shows what the choice gained or cost).
+    pub report_score: Option<f64>,
 }
 
 /// What [`select`] decided: summary.json's `selection`.
@@ -71,7 +74,7 @@ pub fn select(
             Some(same) => same.selection_score,
             None => evaluate(tm, snap, EvalPlan::deterministic(episodes, seed))?.mean_score,
         };
-        scored.push(Candidate { name, version: snap.version, selection_score });
+        scored.push(Candidate { name, version: snap.version, selection_score, report_score: None });
     }
     let chosen = best_index(&scored).ok_or_else(|| anyhow::anyhow!("no candidate policy to select from"))?;
     Ok(Selection { episodes, seed, candidates: scored, chosen })
@@ -93,7 +96,7 @@ mod tests {
     use super::*;
 
     fn cand(name: &'static str, version: u64, selection_score: f64) -> Candidate {
-        Candidate { name, version, selection_score }
+        Candidate { name, version, selection_score, report_score: None }
     }
 
     #[test]
