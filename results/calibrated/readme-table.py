@@ -12,11 +12,14 @@ def budget_of(path):
 
 
 # The grids beside the main one by budget (thrower-5m before thrower-20m), each 5M grid with
-# the default policy start (σ 1) before the σ 4.5 ones, in the order LABELS lists them.
+# the default policy start (σ 1) before the σ 4.5 ones, in the order LABELS lists them (the
+# re-run of the defaults with the new selection first).
 LABELS = {
+    "thrower-5m-selected": "the defaults again, the best policy chosen between the training-best and the final one on selection episodes of its own",
     "thrower-5m-sigma4.5": "policy σ starting at 4.5 instead of the default 1",
     "thrower-5m-sigma4.5-enoise": "σ starting at 4.5, the expert's actions given the agent's noise in D (`expert_noise` 1)",
     "thrower-5m-sigma4.5-enoise-floor": "as the one above, with the policy's log σ held at or above 0.5 (`min_log_std`)",
+    "thrower-5m-sigma4.5-enoise-floor-release": "as the one above, the floor released over the second half of the run (`min_log_std_release` 0.5, to −1)",
 }
 ORDER = list(LABELS)
 tables = [here / "paper-table.md"] + sorted(
