@@ -96,17 +96,21 @@ impl Default for PpoConfig {
     }
 }
 
+/// A run's progress clamped to 0..=1 (0 when not finite), as the schedules read it.
+fn clamp_progress(progress: f64) -> f64 {
+    if progress.is_finite() {
+        progress.clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
+}
+
 impl PpoConfig {
     /// The learning rate when `progress` (0..=1, clamped) of the run is done:
     /// `learning_rate · (1 − progress)` with `anneal_lr`, else `learning_rate`.
     pub fn learning_rate_at(&self, progress: f64) -> f64 {
         if self.anneal_lr {
-            let p = if progress.is_finite() {
-                progress.clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
-            self.learning_rate * (1.0 - p)
+            self.learning_rate * (1.0 - clamp_progress(progress))
         } else {
             self.learning_rate
         }
@@ -120,7 +124,7 @@ impl PpoConfig {
         let Some(release) = self.min_log_std_release else {
             return Some(floor);
         };
-        let p = if progress.is_finite() { progress.clamp(0.0, 1.0) } else { 0.0 };
+        let p = clamp_progress(progress);
         if p <= release {
             return Some(floor);
         }

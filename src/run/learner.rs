@@ -1,10 +1,10 @@
 //! The learner role: PPO over zenoh, plus what a run leaves on disk
 //! (config.toml, checkpoints/, metrics.csv, summary.json, curve.svg).
 
-use super::evaluate::{evaluate, EvalPlan, EvalResult};
+use super::evaluate::EvalResult;
 use super::monitor::Monitor;
 use super::plot::write_curve;
-use super::select::{select, FINAL, REPORT_SEED_OFFSET, TRAINING_BEST};
+use super::select::{select, FINAL, TRAINING_BEST};
 use super::{Role, RunContext};
 use crate::config::TrainConfig;
 use crate::policy_file;
@@ -198,28 +198,19 @@ impl Role for LearnerRole {
             None => (final_snap.clone(), None),
         };
         let cfg = &self.cfg;
-        let episodes = cfg.eval_episodes.max(1);
-        let mut selection = select(&self.tm, &[(TRAINING_BEST, &train_best), (FINAL, &final_snap)], episodes, cfg.seed)?;
-        let eval = |snap: &PolicySnapshot| -> anyhow::Result<EvalResult> {
-            evaluate(&self.tm, snap, EvalPlan::deterministic(episodes, REPORT_SEED_OFFSET + cfg.seed))
-        };
-        let final_eval = eval(&final_snap)?;
-        let train_best_eval = if train_best.version == final_snap.version { final_eval.clone() } else { eval(&train_best)? };
-        selection.candidates[0].report_score = Some(train_best_eval.mean_score);
-        selection.candidates[1].report_score = Some(final_eval.mean_score);
-        let (best_snap, best_eval) = if selection.winner().version == final_snap.version {
-            (final_snap.clone(), final_eval.clone())
-        } else {
-            (train_best.clone(), train_best_eval)
-        };
+        let candidates = [(TRAINING_BEST, &train_best), (FINAL, &final_snap)];
+        let (selection, reports) = select(&self.tm, &candidates, cfg.eval_episodes.max(1), cfg.seed)?;
+        let best_snap = candidates[selection.chosen].1;
+        // `reports` follows `candidates`: the final policy's is the second.
+        let (best_eval, final_eval) = (&reports[selection.chosen], &reports[1]);
         let extra = |e: &EvalResult| -> BTreeMap<String, String> {
             BTreeMap::from([
                 ("task".to_string(), cfg.task.clone()),
                 ("eval".to_string(), serde_json::to_string(e).unwrap_or_default()),
             ])
         };
-        policy_file::save(&final_snap, &ckpt.join("final.safetensors"), &extra(&final_eval))?;
-        policy_file::save(&best_snap, &ckpt.join("best.safetensors"), &extra(&best_eval))?;
+        policy_file::save(&final_snap, &ckpt.join("final.safetensors"), &extra(final_eval))?;
+        policy_file::save(best_snap, &ckpt.join("best.safetensors"), &extra(best_eval))?;
         let title = format!("{} {} ({:?} reward)", cfg.task, cfg.algo, cfg.reward).to_lowercase();
         write_curve(&self.run_dir.join("curve.svg"), &title, &monitor.points)?;
         let out = json!({

@@ -7,7 +7,7 @@
 //! run's best policy. Its reported score then comes from the reporting episodes, which played
 //! no part in the choice, so taking the better of two does not bias it upward.
 
-use super::evaluate::{evaluate, EvalPlan};
+use super::evaluate::{evaluate, EvalPlan, EvalResult};
 use serde::Serialize;
 use std::sync::Arc;
 use trgail_actor::TaskModel;
@@ -33,9 +33,9 @@ pub struct Candidate {
     pub version: u64,
     /// Mean deterministic score on the selection episodes.
     pub selection_score: f64,
-    /// Its mean score on the reporting episodes, once the caller has run them (both
-    /// candidates are reported, so a run shows what the choice gained or cost).
-    pub report_score: Option<f64>,
+    /// Its mean score on the reporting episodes (every candidate is reported, so a run shows
+    /// what the choice gained or cost).
+    pub report_score: f64,
 }
 
 /// What [`select`] decided: summary.json's `selection`.
@@ -51,33 +51,48 @@ pub struct Selection {
     pub chosen: usize,
 }
 
-impl Selection {
-    /// The chosen candidate.
-    pub fn winner(&self) -> &Candidate {
-        &self.candidates[self.chosen]
-    }
-}
-
 /// Scores each `(name, snapshot)` on `episodes` deterministic episodes from
 /// `run_seed + SELECTION_SEED_OFFSET` and picks the highest mean score (the earlier candidate
-/// on a tie). A snapshot with the version of one scored before is not run again.
+/// on a tie), then evaluates every candidate on as many reporting episodes from
+/// `run_seed + REPORT_SEED_OFFSET`. Returns the choice and the reporting evaluations, in the
+/// candidates' order.
 pub fn select(
     tm: &Arc<TaskModel>,
     candidates: &[(&'static str, &PolicySnapshot)],
     episodes: usize,
     run_seed: u64,
-) -> anyhow::Result<Selection> {
+) -> anyhow::Result<(Selection, Vec<EvalResult>)> {
+    let snaps: Vec<&PolicySnapshot> = candidates.iter().map(|&(_, snap)| snap).collect();
     let seed = run_seed + SELECTION_SEED_OFFSET;
-    let mut scored: Vec<Candidate> = Vec::with_capacity(candidates.len());
-    for &(name, snap) in candidates {
-        let selection_score = match scored.iter().find(|c| c.version == snap.version) {
-            Some(same) => same.selection_score,
-            None => evaluate(tm, snap, EvalPlan::deterministic(episodes, seed))?.mean_score,
-        };
-        scored.push(Candidate { name, version: snap.version, selection_score, report_score: None });
-    }
+    let selection_evals = evaluate_each(tm, &snaps, EvalPlan::deterministic(episodes, seed))?;
+    let reports = evaluate_each(tm, &snaps, EvalPlan::deterministic(episodes, run_seed + REPORT_SEED_OFFSET))?;
+    let scored: Vec<Candidate> = candidates
+        .iter()
+        .zip(selection_evals.iter().zip(&reports))
+        .map(|(&(name, snap), (sel, rep))| Candidate {
+            name,
+            version: snap.version,
+            selection_score: sel.mean_score,
+            report_score: rep.mean_score,
+        })
+        .collect();
     let chosen = best_index(&scored).ok_or_else(|| anyhow::anyhow!("no candidate policy to select from"))?;
-    Ok(Selection { episodes, seed, candidates: scored, chosen })
+    Ok((Selection { episodes, seed, candidates: scored, chosen }, reports))
+}
+
+/// Evaluates each snapshot with `plan`; a snapshot with the version of one evaluated before
+/// is not run again.
+fn evaluate_each(tm: &Arc<TaskModel>, snaps: &[&PolicySnapshot], plan: EvalPlan) -> anyhow::Result<Vec<EvalResult>> {
+    let mut evals: Vec<EvalResult> = Vec::with_capacity(snaps.len());
+    for (i, snap) in snaps.iter().enumerate() {
+        let earlier = snaps[..i].iter().position(|s| s.version == snap.version);
+        let eval = match earlier {
+            Some(j) => evals[j].clone(),
+            None => evaluate(tm, snap, plan)?,
+        };
+        evals.push(eval);
+    }
+    Ok(evals)
 }
 
 /// The index of the highest selection score, the first one on a tie; `None` when empty.
@@ -96,7 +111,7 @@ mod tests {
     use super::*;
 
     fn cand(name: &'static str, version: u64, selection_score: f64) -> Candidate {
-        Candidate { name, version, selection_score, report_score: None }
+        Candidate { name, version, selection_score, report_score: selection_score }
     }
 
     #[test]
