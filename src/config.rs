@@ -298,6 +298,12 @@ impl TrainConfig {
         if self.demo_starts > 0.0 && !self.algo.uses_demos() {
             anyhow::bail!("demo_starts needs demonstrations: {} uses none (set it to 0)", self.algo);
         }
+        if self.disc.success_share > 0.0 && self.weights().0 == 0.0 {
+            anyhow::bail!(
+                "disc.success_share needs a task reward to tell which episodes succeeded: {} has none (set it to 0)",
+                self.algo
+            );
+        }
         self.imitation.validate()?;
         self.disc.validate()?;
         self.ppo.validate()?;

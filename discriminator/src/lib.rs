@@ -6,6 +6,7 @@
 //! ```text
 //! ExpertBatch ──(task, dims, dedup)──► add_expert ─┐  (obs also merged into the normalizer)
 //! RolloutFragment ──(dims)──► add_agent ───────────┤  (its logp: the agent's σ, for expert_noise)
+//!        └─ episodes that achieved the task ─► add_success ─┤  (success_share of the expert half)
 //!                                                  ▼
 //!        train_step: balanced batch ─► BCE (− entropy bonus + grad penalty) ─► Adam (clip)
 //!                                                  ▼
@@ -43,6 +44,7 @@ mod host_step;
 mod net;
 mod service;
 mod settings;
+mod successes;
 mod trainer;
 
 pub use agent_noise::{AgentNoise, NOISE_WINDOW_ROWS};
@@ -57,4 +59,5 @@ pub use service::{
     MAX_BACKLOG_FRAGMENTS,
 };
 pub use settings::{DiscInputs, DiscSettings};
+pub use successes::{SuccessEpisode, SuccessEpisodes, MAX_EPISODE_ROWS, MAX_OPEN_ROWS};
 pub use trainer::{DiscConfig, Discriminator, Metrics, DISC_ADAM_EPS};

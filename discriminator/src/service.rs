@@ -27,6 +27,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use serde::Serialize;
+use crate::successes::SuccessEpisodes;
 use trgail_proto::{DiscMetrics, DiscriminatorSnapshot, ExpertBatch, Header, RejectLog, RolloutFragment, SendError};
 
 use crate::error::DiscError;
@@ -176,6 +177,9 @@ pub struct DiscSummary {
     pub agent_samples_seen: u64,
     /// Expert batches ignored because the same (sender, seq) had been added already.
     pub duplicate_expert_batches: u64,
+    /// Agent episodes that achieved the task and joined the expert side (`success_share`;
+    /// 0 while it is off).
+    pub success_episodes: u64,
     /// Rejected inputs per source.
     pub rejected: BTreeMap<String, u64>,
     /// Wall time of the loop, seconds.
@@ -235,13 +239,18 @@ pub struct DiscService {
     policy_version: u64,
     train_s: f64,
     publish_s: f64,
+    /// The agent's successful episodes, assembled from its fragments while `success_share`
+    /// is on.
+    successes: Option<SuccessEpisodes>,
 }
 
 impl DiscService {
     /// A loop over `disc` (new, or restored with [`Discriminator::load_checkpoint`]: one with
     /// `version() > 0` counts as resumed, see [`Self::run`]).
     pub fn new(disc: Discriminator, cfg: DiscServiceConfig) -> DiscService {
+        let successes = (disc.config().settings.success_share > 0.0).then(SuccessEpisodes::default);
         DiscService {
+            successes,
             resumed: disc.version() > 0,
             disc,
             cfg,
@@ -325,6 +334,7 @@ impl DiscService {
             expert_rows: self.disc.expert_len() as u64,
             agent_samples_seen: self.agent_samples_seen,
             duplicate_expert_batches: self.duplicates,
+            success_episodes: self.successes.as_ref().map_or(0, |s| s.achieved),
             rejected: self.reject_log.counts().clone(),
             wall_s: start.elapsed().as_secs_f64(),
             idle_stop,
@@ -394,6 +404,7 @@ impl DiscService {
             return;
         }
         self.disc.observe_agent_log_prob(&f.logp);
+        self.add_successes(f);
         self.agent_samples_seen += n as u64;
         self.policy_version = self.policy_version.max(f.policy_version);
         let cap = MAX_BACKLOG_FRAGMENTS * n.max(self.samples_per_step());
@@ -401,6 +412,24 @@ impl DiscService {
         if self.disc.expert_len() == 0 && !self.warned_no_expert {
             self.warned_no_expert = true;
             tracing::info!("agent data but no expert data yet: waiting for the expert stream");
+        }
+    }
+
+    /// Moves the episodes of `f` that achieved the task into D's success set (while
+    /// `success_share` is on).
+    fn add_successes(&mut self, f: &RolloutFragment) {
+        let Some(assembler) = self.successes.as_mut() else { return };
+        let first = assembler.achieved == 0;
+        for ep in assembler.feed(f) {
+            if let Err(e) = self.disc.add_success(&ep.obs, &ep.act) {
+                self.reject_log.reject(&f.header.sender, &format!("successful episode: {e}"));
+            }
+        }
+        if first && assembler.achieved > 0 {
+            tracing::info!(
+                finished = assembler.finished,
+                "the agent achieved the task: its successful episodes now join the expert side"
+            );
         }
     }
 
@@ -494,6 +523,7 @@ impl DiscService {
             d_agent,
             expert_rows: self.disc.expert_len() as u64,
             agent_rows: self.disc.agent_len() as u64,
+            success_rows: self.disc.success_len() as u64,
             agent_samples_seen: self.agent_samples_seen,
             rejected: self.reject_log.total(),
             wall_s,
@@ -557,12 +587,17 @@ mod tests {
     }
 
     fn disc() -> Discriminator {
+        disc_sharing(0.0)
+    }
+
+    /// [`disc`] with `success_share` set.
+    fn disc_sharing(success_share: f64) -> Discriminator {
         Discriminator::new(DiscConfig {
             obs_dim: OBS as usize,
             act_low: vec![-1.0; ACT as usize],
             act_high: vec![1.0; ACT as usize],
             seed: 1,
-            settings: DiscSettings { batch: 16, hidden: vec![8], ..DiscSettings::default() },
+            settings: DiscSettings { batch: 16, hidden: vec![8], success_share, ..DiscSettings::default() },
         })
         .unwrap()
     }
@@ -653,6 +688,27 @@ mod tests {
         let back = Discriminator::load_checkpoint(&dir.join("latest")).unwrap();
         assert_eq!(back.version(), 5);
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn the_agents_successful_episodes_join_the_expert_side_only_when_asked() {
+        let rows = |share: f64| {
+            let mut rng = ChaCha8Rng::seed_from_u64(4);
+            let mut io = MemIo::default();
+            io.queue.push_back(DiscIncoming::Expert(expert("pusher", "expert", 0, 40, &mut rng)));
+            for _ in 0..3 {
+                io.queue.push_back(fragment(&mut rng));
+            }
+            let mut s = DiscService::new(disc_sharing(share), DiscServiceConfig { max_steps: Some(5), ..config() });
+            let summary = run(&mut s, &mut io);
+            (summary.success_episodes, io.reports.last().unwrap().success_rows, s.disc.success_len())
+        };
+        assert_eq!(rows(0.0), (0, 0, 0));
+        // Random fragments end an episode at a tenth of their steps and carry a task reward
+        // at 0.3 of them, so most episodes they close count as successes.
+        let (episodes, reported, held) = rows(0.5);
+        assert!(episodes > 0, "{episodes}");
+        assert!(held > 0 && reported > 0 && reported as usize <= held, "{reported} of {held}");
     }
 
     #[test]

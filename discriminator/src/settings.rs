@@ -91,6 +91,18 @@ pub struct DiscSettings {
     /// estimate is not checkpointed: a restored discriminator takes it afresh from the next
     /// fragment, so with this on a resumed run is not bit-identical to an uninterrupted one.
     pub expert_noise: f64,
+    /// Most of the expert half of every training batch drawn from the agent's own episodes
+    /// that achieved the task (any step with a task reward above 0): those episodes join the
+    /// demonstrations, each row as likely to be drawn as a demonstration row, until their
+    /// rows make up this share of the expert half. The task reward then decides which agent behaviour
+    /// D counts as expert, so a goal the demonstrations never reached is rewarded once the
+    /// agent reaches it (as in self-imitation GAIL). Only for algorithms with a task reward
+    /// (trgail, trgail+bc). 0 = off, < 1. The episodes are not checkpointed: a restored
+    /// discriminator collects them afresh.
+    pub success_share: f64,
+    /// Most rows of successful agent episodes kept (the oldest are overwritten), for
+    /// `success_share`.
+    pub success_replay: usize,
 }
 
 impl Default for DiscSettings {
@@ -110,6 +122,8 @@ impl Default for DiscSettings {
             publish_every: 2,
             inputs: DiscInputs::ObsAction,
             expert_noise: 0.0,
+            success_share: 0.0,
+            success_replay: 20_000,
         }
     }
 }
@@ -118,7 +132,8 @@ impl DiscSettings {
     /// Checks every field: `batch >= 2`, positive finite `lr`, `max_grad_norm` and
     /// `obs_clip`, non-negative finite regularizer weights and `expert_noise`, hidden widths within the wire
     /// protocol's bounds (so every snapshot validates), `label_smoothing` in `[0, 0.5)`,
-    /// `steps_per_update` and `publish_every` at least 1.
+    /// `steps_per_update` and `publish_every` at least 1, `success_share` in `[0, 1)` with a
+    /// non-empty `success_replay`.
     pub fn validate(&self) -> Result<(), DiscError> {
         let bad = |what: String| Err(DiscError::Config(what));
         let widths_ok = self.hidden.len() <= MAX_HIDDEN_LAYERS
@@ -153,6 +168,12 @@ impl DiscSettings {
                 self.entropy_bonus,
                 self.expert_noise
             ));
+        }
+        if !(0.0..1.0).contains(&self.success_share) {
+            return bad(format!("success_share {} (0 <= x < 1)", self.success_share));
+        }
+        if self.success_share > 0.0 && self.success_replay == 0 {
+            return bad("success_replay must be at least 1 when success_share > 0".into());
         }
         if !(0.0..0.5).contains(&self.label_smoothing) {
             return bad(format!("label_smoothing {} (0 <= x < 0.5)", self.label_smoothing));
@@ -193,6 +214,9 @@ mod tests {
             DiscSettings { expert_noise: -1.0, ..DiscSettings::default() },
             DiscSettings { expert_noise: f64::INFINITY, ..DiscSettings::default() },
             DiscSettings { hidden: vec![], ..DiscSettings::default() },
+            DiscSettings { success_share: 1.0, ..DiscSettings::default() },
+            DiscSettings { success_share: f64::NAN, ..DiscSettings::default() },
+            DiscSettings { success_share: 0.5, success_replay: 0, ..DiscSettings::default() },
         ] {
             assert!(matches!(bad.validate(), Err(DiscError::Config(_))), "{bad:?}");
         }

@@ -104,6 +104,8 @@ pub struct Discriminator {
     host: HostStep,
     expert: Transitions,
     agent: Transitions,
+    /// Rows of the agent's episodes that achieved the task (`success_share`).
+    successes: Transitions,
     /// The agent's sampling scale, for `expert_noise`.
     agent_noise: AgentNoise,
     /// Draws the training batches; checkpoints save its exact position.
@@ -117,6 +119,7 @@ pub struct Discriminator {
 enum Set {
     Expert,
     Agent,
+    Success,
 }
 
 impl Discriminator {
@@ -150,6 +153,7 @@ impl Discriminator {
             obs_norm: ObsNormalizer::new(cfg.obs_dim, cfg.settings.obs_clip),
             expert: Transitions::new(cfg.obs_dim, act_dim, None),
             agent: Transitions::new(cfg.obs_dim, act_dim, Some(cfg.settings.agent_replay)),
+            successes: Transitions::new(cfg.obs_dim, act_dim, Some(cfg.settings.success_replay)),
             agent_noise: AgentNoise::default(),
             varmap,
             net,
@@ -189,6 +193,7 @@ impl Discriminator {
         match set {
             Set::Expert => self.expert.push(obs, act),
             Set::Agent => self.agent.push(obs, act),
+            Set::Success => self.successes.push(obs, act),
         }
         Ok(())
     }
@@ -203,6 +208,31 @@ impl Discriminator {
     /// normalizer. Refused like [`Self::add_expert`].
     pub fn add_agent(&mut self, obs: &[f32], act: &[f32]) -> Result<(), DiscError> {
         self.add(Set::Agent, obs, act, true)
+    }
+
+    /// Adds the rows of an agent episode that achieved the task to the set that
+    /// `success_share` draws from (only the last `success_replay` rows are kept), without
+    /// touching the normalizer: they are agent rows, already merged by [`Self::add_agent`].
+    /// Refused like [`Self::add_expert`].
+    pub fn add_success(&mut self, obs: &[f32], act: &[f32]) -> Result<(), DiscError> {
+        self.add(Set::Success, obs, act, false)
+    }
+
+    /// Rows of successful agent episodes held.
+    pub fn success_len(&self) -> usize {
+        self.successes.len()
+    }
+
+    /// How many of the expert half's `half` rows come from the successful agent episodes: the
+    /// episodes join the demonstrations, so their share is their part of the two sets' rows,
+    /// capped at `success_share`; rounded, and never all of them.
+    fn success_rows_of(&self, half: usize) -> usize {
+        let (own, demos) = (self.successes.len() as f64, self.expert.len() as f64);
+        if own == 0.0 {
+            return 0;
+        }
+        let share = (own / (own + demos)).min(self.cfg.settings.success_share);
+        ((half as f64 * share).round() as usize).min(half.saturating_sub(1))
     }
 
     /// Folds the log-probabilities of agent actions (a fragment's `logp`) into the estimate
@@ -236,8 +266,10 @@ impl Discriminator {
     }
 
     /// One Adam step at learning rate `lr` (gradient norm clipped to `max_grad_norm`) on a
-    /// balanced batch (half expert, label `1 − label_smoothing`; half agent, label 0) of BCE
-    /// on logits, minus the entropy bonus, plus the gradient penalty. With `expert_noise` > 0
+    /// balanced batch (half expert, label `1 − label_smoothing`, drawn from the demonstrations
+    /// and the agent's successful episodes as one set, the latter's share capped at
+    /// `success_share`; half agent, label 0) of
+    /// BCE on logits, minus the entropy bonus, plus the gradient penalty. With `expert_noise` > 0
     /// and an agent σ estimate, the expert rows' actions first get fresh Gaussian noise of
     /// `expert_noise · σ̄` per value. Bumps
     /// [`Self::version`]. A non-finite gradient is refused ([`DiscError::Net`]) with the
@@ -251,8 +283,11 @@ impl Discriminator {
         }
         let half = self.cfg.settings.batch / 2;
         let (mut obs, mut act) = (Vec::new(), Vec::new());
+        let own = self.success_rows_of(half);
         self.expert
-            .sample_into(half, &mut self.rng, &mut obs, &mut act);
+            .sample_into(half - own, &mut self.rng, &mut obs, &mut act);
+        self.successes
+            .sample_into(own, &mut self.rng, &mut obs, &mut act);
         self.perturb_expert_actions(&mut act);
         self.agent
             .sample_into(half, &mut self.rng, &mut obs, &mut act);

@@ -261,3 +261,50 @@ fn expert_noise_hides_the_agents_noise_level() {
     assert!(plain < 0.2, "{plain}");
     assert!(matched > 0.4, "{matched}");
 }
+
+#[test]
+fn the_agents_successes_count_as_expert_behaviour() {
+    // The demonstrations (1000 rows) act 0.4 on every joint; the agent acts uniformly at
+    // random, and a tenth of its rows come from episodes that achieved the task while acting
+    // −0.6 (a behaviour the demonstrations never show). Those rows go to the agent replay as
+    // every agent row does, and to the success set, where the 1000 of them are half of the
+    // pooled expert side (the cap of 0.5). Without `success_share` D scores fresh −0.6 rows as
+    // agent behaviour; with it, as expert behaviour (expected D 0.5 / (0.5 + 0.1) ≈ 0.83).
+    let (own, other) = (|n: usize| vec![-0.6f32; n * ACT], |n: usize| vec![0.4f32; n * ACT]);
+    let mean_d_on_successes = |success_share: f64| {
+        let mut d = Discriminator::new(DiscConfig {
+            seed: 8,
+            settings: DiscSettings {
+                lr: 2e-3,
+                batch: 256,
+                grad_penalty: 0.0,
+                entropy_bonus: 0.0,
+                success_share,
+                ..DiscSettings::default()
+            },
+            ..DiscConfig::default()
+        })
+        .expect("valid config");
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        let eo = obs_rows(&mut rng, 1000);
+        d.add_expert(&eo, &other(1000)).expect("fits");
+        for _ in 0..10 {
+            let o = obs_rows(&mut rng, 900);
+            d.add_agent(&o, &uniform_acts(&mut rng, 900)).expect("fits");
+            let (so, sa) = (obs_rows(&mut rng, 100), own(100));
+            d.add_agent(&so, &sa).expect("fits");
+            d.add_success(&so, &sa).expect("fits");
+        }
+        assert_eq!(d.success_len(), 1000);
+        for _ in 0..1500 {
+            d.train_step().expect("a step");
+        }
+        let o = obs_rows(&mut ChaCha8Rng::seed_from_u64(22), HELD_OUT);
+        let p = d.prob(&o, &own(HELD_OUT)).expect("fits");
+        p.iter().map(|&x| f64::from(x)).sum::<f64>() / p.len() as f64
+    };
+    let (plain, shared) = (mean_d_on_successes(0.0), mean_d_on_successes(0.5));
+    eprintln!("mean D on held-out success-like rows: {plain:.3} plain, {shared:.3} with success_share 0.5");
+    assert!(plain < 0.2, "{plain}");
+    assert!(shared > 0.6, "{shared}");
+}

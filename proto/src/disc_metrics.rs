@@ -27,6 +27,10 @@ pub struct DiscMetrics {
     pub expert_rows: u64,
     /// Agent rows held in the replay buffer.
     pub agent_rows: u64,
+    /// Rows of the agent's successful episodes on the expert side (`success_share`; 0 while
+    /// it is off, and in reports written before it was recorded).
+    #[serde(default)]
+    pub success_rows: u64,
     /// Agent transitions received by this run (including those the replay has dropped).
     pub agent_samples_seen: u64,
     /// Inputs rejected by this run, over all sources.
@@ -60,6 +64,7 @@ mod tests {
             d_agent: 0.49,
             expert_rows: 1000,
             agent_rows: 4096,
+            success_rows: 300,
             agent_samples_seen: 8192,
             rejected: 2,
             wall_s: 1.5,

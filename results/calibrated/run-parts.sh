@@ -18,6 +18,8 @@ run_s45f() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise-floo
 run_sel() { "$bin" experiment paper --out "$out/thrower-5m-selected" --tasks thrower --steps 5000000 "$@"; }
 run_s45r() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise-floor-release" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5-enoise-floor-release.toml "$@"; }
 run_s45n() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5-enoise.toml "$@"; }
+run_s45fs() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise-floor-success" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5-enoise-floor-success.toml "$@"; }
+run_succ() { "$bin" experiment paper --out "$out/thrower-5m-success" --tasks thrower --steps 5000000 --config results/calibrated/thrower-success.toml "$@"; }
 part=${1:-all}
 case $part in
   1|all) run --tasks thrower --trajectories 15 --algos gail,trgail --seeds 2 ;;&
@@ -121,5 +123,15 @@ case $part in
   87|all) run_sel --trajectories 15,10 --algos trgail --seed-list 2 ;;&
   88|all) run_sel --trajectories 15,10 --algos trgail --seed-list 3 ;;&
   89|all) run_sel --trajectories 15,10 --algos trgail --seed-list 4 ;;&
+  # The agent's successful episodes join D's demonstrations (success_share 0.5), on the held-floor
+  # config: the seeds and columns where the held floor failed first.
+  90|all) run_s45fs --trajectories 15,5,1 --algos trgail --seed-list 3 ;;&
+  91|all) run_s45fs --trajectories 5,1,15 --algos trgail --seed-list 1 ;;&
+  92|all) run_s45fs --trajectories 1,5,15 --algos trgail --seed-list 2 ;;&
+  93|all) run_s45fs --trajectories 10 --algos trgail --seed-list 3,1 ;;&
+  # ... and on the defaults (sigma 1), against parts 85-89.
+  96|all) run_succ --trajectories 15,10 --algos trgail --seed-list 0 ;;&
+  97|all) run_succ --trajectories 15,10 --algos trgail --seed-list 1 ;;&
+  98|all) run_succ --trajectories 15,10 --algos trgail --seed-list 2 ;;&
   *) ;;
 esac

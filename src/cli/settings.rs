@@ -219,6 +219,10 @@ pub struct DiscArgs {
     pub disc_label_smoothing: Option<f64>,
     #[arg(long, value_name = "X", help = h("Noise on the expert's actions as D trains, as a multiple of the agent's current action σ (1 = matched; 0 = off).", "disc.expert_noise"))]
     pub disc_expert_noise: Option<f64>,
+    #[arg(long, value_name = "F", help = h("The agent's own episodes that achieved the task join D's demonstrations, up to this share of its expert rows (trgail only; 0 = off, < 1).", "disc.success_share"))]
+    pub disc_success_share: Option<f64>,
+    #[arg(long, value_name = "ROWS", help = h("Most rows of the agent's successful episodes kept for --disc-success-share.", "disc.success_replay"))]
+    pub disc_success_replay: Option<usize>,
     #[arg(long, help = h("Most recent agent transitions the discriminator trains on.", "disc.agent_replay"))]
     pub disc_agent_replay: Option<usize>,
     #[arg(long, help = h("Discriminator gradient-penalty weight (0 = off).", "disc.grad_penalty"))]
@@ -243,6 +247,8 @@ impl DiscArgs {
         set(&mut d.anneal_lr, &self.disc_anneal_lr);
         set(&mut d.label_smoothing, &self.disc_label_smoothing);
         set(&mut d.expert_noise, &self.disc_expert_noise);
+        set(&mut d.success_share, &self.disc_success_share);
+        set(&mut d.success_replay, &self.disc_success_replay);
         set(&mut d.agent_replay, &self.disc_agent_replay);
         set(&mut d.grad_penalty, &self.grad_penalty);
         set(&mut d.entropy_bonus, &self.disc_entropy);
