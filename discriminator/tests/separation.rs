@@ -73,6 +73,17 @@ impl Expert {
     }
 }
 
+/// A discriminator without the regularisers (no gradient penalty, no entropy bonus), batch
+/// 256, at learning rate `lr`, with `settings` filling in the rest.
+fn unregularised(seed: u64, lr: f64, settings: DiscSettings) -> Discriminator {
+    Discriminator::new(DiscConfig {
+        seed,
+        settings: DiscSettings { lr, batch: 256, grad_penalty: 0.0, entropy_bonus: 0.0, ..settings },
+        ..DiscConfig::default()
+    })
+    .expect("valid config")
+}
+
 fn uniform_acts(rng: &mut ChaCha8Rng, n: usize) -> Vec<f32> {
     (0..n * ACT).map(|_| rng.random_range(-1.0..1.0)).collect()
 }
@@ -172,19 +183,7 @@ fn label_smoothing_keeps_expert_d_below_its_target() {
     // other regularisers) D on expert rows heads for 1; with one-sided smoothing 0.2 it
     // settles near 0.8.
     let mean_expert_d = |label_smoothing: f64| {
-        let mut d = Discriminator::new(DiscConfig {
-            seed: 4,
-            settings: DiscSettings {
-                lr: 3e-3,
-                batch: 256,
-                label_smoothing,
-                grad_penalty: 0.0,
-                entropy_bonus: 0.0,
-                ..DiscSettings::default()
-            },
-            ..DiscConfig::default()
-        })
-        .expect("valid config");
+        let mut d = unregularised(4, 3e-3, DiscSettings { label_smoothing, ..DiscSettings::default() });
         let mut rng = ChaCha8Rng::seed_from_u64(8);
         let o = obs_rows(&mut rng, 2000);
         d.add_expert(&o, &vec![0.9; 2000 * ACT]).expect("fits");
@@ -226,19 +225,7 @@ fn expert_noise_hides_the_agents_noise_level() {
         (o, a, logp)
     };
     let mean_agent_d = |expert_noise: f64| {
-        let mut d = Discriminator::new(DiscConfig {
-            seed: 6,
-            settings: DiscSettings {
-                lr: 2e-3,
-                batch: 256,
-                grad_penalty: 0.0,
-                entropy_bonus: 0.0,
-                expert_noise,
-                ..DiscSettings::default()
-            },
-            ..DiscConfig::default()
-        })
-        .expect("valid config");
+        let mut d = unregularised(6, 2e-3, DiscSettings { expert_noise, ..DiscSettings::default() });
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let eo = obs_rows(&mut rng, 10_000);
         d.add_expert(&eo, &expert_act(10_000)).expect("fits");
@@ -272,19 +259,7 @@ fn the_agents_successes_count_as_expert_behaviour() {
     // agent behaviour; with it, as expert behaviour (expected D 0.5 / (0.5 + 0.1) ≈ 0.83).
     let (own, other) = (|n: usize| vec![-0.6f32; n * ACT], |n: usize| vec![0.4f32; n * ACT]);
     let mean_d_on_successes = |success_share: f64| {
-        let mut d = Discriminator::new(DiscConfig {
-            seed: 8,
-            settings: DiscSettings {
-                lr: 2e-3,
-                batch: 256,
-                grad_penalty: 0.0,
-                entropy_bonus: 0.0,
-                success_share,
-                ..DiscSettings::default()
-            },
-            ..DiscConfig::default()
-        })
-        .expect("valid config");
+        let mut d = unregularised(8, 2e-3, DiscSettings { success_share, ..DiscSettings::default() });
         let mut rng = ChaCha8Rng::seed_from_u64(21);
         let eo = obs_rows(&mut rng, 1000);
         d.add_expert(&eo, &other(1000)).expect("fits");
