@@ -16,10 +16,13 @@ def budget_of(path):
 # re-run of the defaults with the new selection first).
 LABELS = {
     "thrower-5m-selected": "the defaults again, the best policy chosen between the training-best and the final one on selection episodes of its own",
+    "thrower-5m-success": "the defaults with the agent's successful episodes joining D's demonstrations (`success_share` 0.5)",
+    "thrower-5m-success0.1": "as the one above at a share of 0.1",
     "thrower-5m-sigma4.5": "policy σ starting at 4.5 instead of the default 1",
     "thrower-5m-sigma4.5-enoise": "σ starting at 4.5, the expert's actions given the agent's noise in D (`expert_noise` 1)",
     "thrower-5m-sigma4.5-enoise-floor": "as the one above, with the policy's log σ held at or above 0.5 (`min_log_std`)",
     "thrower-5m-sigma4.5-enoise-floor-release": "as the one above, the floor released over the second half of the run (`min_log_std_release` 0.5, to −1)",
+    "thrower-5m-sigma4.5-enoise-floor-success": "the held floor's config with the agent's successful episodes joining D's demonstrations (`success_share` 0.5)",
 }
 ORDER = list(LABELS)
 tables = [here / "paper-table.md"] + sorted(

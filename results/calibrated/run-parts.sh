@@ -20,6 +20,7 @@ run_s45r() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise-floo
 run_s45n() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5-enoise.toml "$@"; }
 run_s45fs() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise-floor-success" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5-enoise-floor-success.toml "$@"; }
 run_succ() { "$bin" experiment paper --out "$out/thrower-5m-success" --tasks thrower --steps 5000000 --config results/calibrated/thrower-success.toml "$@"; }
+run_succ01() { "$bin" experiment paper --out "$out/thrower-5m-success0.1" --tasks thrower --steps 5000000 --config results/calibrated/thrower-success0.1.toml "$@"; }
 part=${1:-all}
 case $part in
   1|all) run --tasks thrower --trajectories 15 --algos gail,trgail --seeds 2 ;;&
@@ -129,9 +130,12 @@ case $part in
   91|all) run_s45fs --trajectories 5,1,15 --algos trgail --seed-list 1 ;;&
   92|all) run_s45fs --trajectories 1,5,15 --algos trgail --seed-list 2 ;;&
   93|all) run_s45fs --trajectories 10 --algos trgail --seed-list 3,1 ;;&
-  # ... and on the defaults (sigma 1), against parts 85-89.
+  # ... and on the defaults (sigma 1), against parts 85-89 (part 96 was stopped after its first
+  # cell, 97-98 were not run: see the README).
   96|all) run_succ --trajectories 15,10 --algos trgail --seed-list 0 ;;&
   97|all) run_succ --trajectories 15,10 --algos trgail --seed-list 1 ;;&
   98|all) run_succ --trajectories 15,10 --algos trgail --seed-list 2 ;;&
+  # ... at a tenth instead of half (part 96's seed narrowed onto its own near throws).
+  99|all) run_succ01 --trajectories 15,10 --algos trgail --seed-list 0 ;;&
   *) ;;
 esac
