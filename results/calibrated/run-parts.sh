@@ -125,7 +125,8 @@ case $part in
   88|all) run_sel --trajectories 15,10 --algos trgail --seed-list 3 ;;&
   89|all) run_sel --trajectories 15,10 --algos trgail --seed-list 4 ;;&
   # The agent's successful episodes join D's demonstrations (success_share 0.5), on the held-floor
-  # config: the seeds and columns where the held floor failed first.
+  # config: the seeds and columns where the held floor failed first (part 90 was stopped in its
+  # second cell, 91-93 were not run: see the README).
   90|all) run_s45fs --trajectories 15,5,1 --algos trgail --seed-list 3 ;;&
   91|all) run_s45fs --trajectories 5,1,15 --algos trgail --seed-list 1 ;;&
   92|all) run_s45fs --trajectories 1,5,15 --algos trgail --seed-list 2 ;;&
@@ -137,5 +138,9 @@ case $part in
   98|all) run_succ --trajectories 15,10 --algos trgail --seed-list 2 ;;&
   # ... at a tenth instead of half (part 96's seed narrowed onto its own near throws).
   99|all) run_succ01 --trajectories 15,10 --algos trgail --seed-list 0 ;;&
+  100|all) run_succ01 --trajectories 15,10 --algos trgail --seed-list 1 ;;&
+  101|all) run_succ01 --trajectories 15,10 --algos trgail --seed-list 2 ;;&
+  102|all) run_succ01 --trajectories 15,10 --algos trgail --seed-list 3 ;;&
+  103|all) run_succ01 --trajectories 15,10 --algos trgail --seed-list 4 ;;&
   *) ;;
 esac
