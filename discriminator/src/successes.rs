@@ -69,7 +69,6 @@ impl SuccessEpisodes {
     /// achieved the task. A sender whose fragment dimensions change starts afresh.
     pub fn feed(&mut self, f: &RolloutFragment) -> Vec<SuccessEpisode> {
         let (n_envs, steps) = (f.n_envs as usize, f.steps as usize);
-        let (od, ad) = (f.obs_dim as usize, f.act_dim as usize);
         let stream = self.streams.entry(f.header.sender.clone()).or_default();
         if (stream.n_envs, stream.obs_dim, stream.act_dim) != (f.n_envs, f.obs_dim, f.act_dim) {
             self.open_rows -= stream.envs.iter().map(|o| o.rows).sum::<usize>();
@@ -83,9 +82,7 @@ impl SuccessEpisodes {
         let mut done = Vec::new();
         for t in 0..steps {
             for (e, open) in stream.envs.iter_mut().enumerate() {
-                let Some(i) = f.flat_index(t, e) else { continue };
-                let (Some(obs), Some(act)) = (f.obs.get(i * od..(i + 1) * od), f.action.get(i * ad..(i + 1) * ad))
-                else {
+                let (Some(i), Some(obs), Some(act)) = (f.flat_index(t, e), f.obs_at(t, e), f.action_at(t, e)) else {
                     continue;
                 };
                 if open.rows >= MAX_EPISODE_ROWS && !open.overlong {
