@@ -6,7 +6,8 @@
 //! ```text
 //! ExpertBatch ──(task, dims, dedup)──► add_expert ─┐  (obs also merged into the normalizer)
 //! RolloutFragment ──(dims)──► add_agent ───────────┤  (its logp: the agent's σ, for expert_noise)
-//!        └─ episodes that achieved the task ─► add_success ─┤  (success_share of the expert half)
+//!        └─ episodes that achieved the task ─► add_success ─┤  (success_share of the expert half,
+//!                                                  │   × goal coverage with success_cells)
 //!                                                  ▼
 //!        train_step: balanced batch ─► BCE (− entropy bonus + grad penalty) ─► Adam (clip)
 //!                                                  ▼
@@ -39,6 +40,7 @@
 mod agent_noise;
 mod buffer;
 mod checkpoint;
+mod coverage;
 mod error;
 mod host_step;
 mod net;
@@ -52,6 +54,7 @@ pub use buffer::Transitions;
 pub use checkpoint::{
     CHECKPOINT_FORMAT, CHECKPOINT_META, CHECKPOINT_OPTIMIZER, CHECKPOINT_WEIGHTS,
 };
+pub use coverage::{GoalCoverage, MAX_GOAL_CELLS};
 pub use error::DiscError;
 pub use net::DiscriminatorNet;
 pub use service::{

@@ -524,6 +524,7 @@ impl DiscService {
             expert_rows: self.disc.expert_len() as u64,
             agent_rows: self.disc.agent_len() as u64,
             success_rows: self.disc.success_len() as u64,
+            success_coverage: self.disc.success_coverage(),
             agent_samples_seen: self.agent_samples_seen,
             rejected: self.reject_log.total(),
             wall_s,

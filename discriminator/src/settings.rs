@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 use trgail_proto::{MAX_HIDDEN_LAYERS, MAX_HIDDEN_WIDTH};
 
+use crate::coverage::MAX_GOAL_CELLS;
 use crate::error::DiscError;
 
 /// What the discriminator reads of a transition.
@@ -103,6 +104,16 @@ pub struct DiscSettings {
     /// Most rows of successful agent episodes kept (the oldest are overwritten), for
     /// `success_share`.
     pub success_replay: usize,
+    /// Scales `success_share` by how much of the goal square the held successful episodes
+    /// cover: the square (the bounding box of the goal over the agent's rows) is cut into
+    /// this many cells per axis, and the share is multiplied by the fraction of cells that
+    /// hold a successful episode's goal (see `GoalCoverage`). So successes bunched on the
+    /// goals found first cannot outweigh the demonstrations, while successes across the
+    /// whole square count in full. 0 = off (every success counts), at most 32.
+    pub success_cells: usize,
+    /// The observation columns of the goal's x and y, for `success_cells` (20 and 21 in every
+    /// trgail task).
+    pub success_goal: [usize; 2],
 }
 
 impl Default for DiscSettings {
@@ -124,6 +135,8 @@ impl Default for DiscSettings {
             expert_noise: 0.0,
             success_share: 0.0,
             success_replay: 20_000,
+            success_cells: 0,
+            success_goal: [20, 21],
         }
     }
 }
@@ -133,7 +146,7 @@ impl DiscSettings {
     /// `obs_clip`, non-negative finite regularizer weights and `expert_noise`, hidden widths within the wire
     /// protocol's bounds (so every snapshot validates), `label_smoothing` in `[0, 0.5)`,
     /// `steps_per_update` and `publish_every` at least 1, `success_share` in `[0, 1)` with a
-    /// non-empty `success_replay`.
+    /// non-empty `success_replay`, `success_cells` at most [`MAX_GOAL_CELLS`].
     pub fn validate(&self) -> Result<(), DiscError> {
         let bad = |what: String| Err(DiscError::Config(what));
         let widths_ok = self.hidden.len() <= MAX_HIDDEN_LAYERS
@@ -174,6 +187,9 @@ impl DiscSettings {
         }
         if self.success_share > 0.0 && self.success_replay == 0 {
             return bad("success_replay must be at least 1 when success_share > 0".into());
+        }
+        if self.success_cells > MAX_GOAL_CELLS {
+            return bad(format!("success_cells {} (0..={MAX_GOAL_CELLS})", self.success_cells));
         }
         if !(0.0..0.5).contains(&self.label_smoothing) {
             return bad(format!("label_smoothing {} (0 <= x < 0.5)", self.label_smoothing));
@@ -217,6 +233,7 @@ mod tests {
             DiscSettings { success_share: 1.0, ..DiscSettings::default() },
             DiscSettings { success_share: f64::NAN, ..DiscSettings::default() },
             DiscSettings { success_share: 0.5, success_replay: 0, ..DiscSettings::default() },
+            DiscSettings { success_cells: 33, ..DiscSettings::default() },
         ] {
             assert!(matches!(bad.validate(), Err(DiscError::Config(_))), "{bad:?}");
         }

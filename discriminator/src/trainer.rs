@@ -11,6 +11,7 @@ use trgail_proto::{DiscriminatorSnapshot, Header, MAX_ACT_DIM, MAX_OBS_DIM};
 
 use crate::agent_noise::AgentNoise;
 use crate::buffer::Transitions;
+use crate::coverage::GoalCoverage;
 use crate::error::DiscError;
 use crate::host_step::{HostStep, LossTerms};
 use crate::net::DiscriminatorNet;
@@ -75,6 +76,13 @@ impl DiscConfig {
         if !range_ok {
             return bad("act_low and act_high must be finite with act_low <= act_high".into());
         }
+        let goal = self.settings.success_goal;
+        if self.settings.success_cells > 0 && goal.iter().any(|&c| c >= self.obs_dim) {
+            return bad(format!(
+                "success_goal {goal:?}: the goal's columns must be below obs_dim {}",
+                self.obs_dim
+            ));
+        }
         self.settings.validate()
     }
 }
@@ -106,6 +114,8 @@ pub struct Discriminator {
     agent: Transitions,
     /// Rows of the agent's episodes that achieved the task (`success_share`).
     successes: Transitions,
+    /// How much of the goal square `successes` covers (`success_cells`).
+    coverage: GoalCoverage,
     /// The agent's sampling scale, for `expert_noise`.
     agent_noise: AgentNoise,
     /// Draws the training batches; checkpoints save its exact position.
@@ -154,6 +164,11 @@ impl Discriminator {
             expert: Transitions::new(cfg.obs_dim, act_dim, None),
             agent: Transitions::new(cfg.obs_dim, act_dim, Some(cfg.settings.agent_replay)),
             successes: Transitions::new(cfg.obs_dim, act_dim, Some(cfg.settings.success_replay)),
+            coverage: GoalCoverage::new(
+                cfg.settings.success_cells,
+                cfg.settings.success_goal,
+                cfg.settings.success_replay,
+            ),
             agent_noise: AgentNoise::default(),
             varmap,
             net,
@@ -192,8 +207,15 @@ impl Discriminator {
         }
         match set {
             Set::Expert => self.expert.push(obs, act),
-            Set::Agent => self.agent.push(obs, act),
-            Set::Success => self.successes.push(obs, act),
+            Set::Agent => {
+                self.coverage.observe(obs, self.cfg.obs_dim);
+                self.agent.push(obs, act);
+            }
+            Set::Success => {
+                let rows = obs.len() / self.cfg.obs_dim;
+                self.coverage.add_episode(&obs[..self.cfg.obs_dim.min(obs.len())], rows);
+                self.successes.push(obs, act);
+            }
         }
         Ok(())
     }
@@ -210,7 +232,8 @@ impl Discriminator {
         self.add(Set::Agent, obs, act, true)
     }
 
-    /// Adds the rows of an agent episode that achieved the task to the set that
+    /// Adds the rows of one agent episode that achieved the task (in order: its first row's
+    /// goal places it for `success_cells`) to the set that
     /// `success_share` draws from (only the last `success_replay` rows are kept), without
     /// touching the normalizer: they are agent rows, already merged by [`Self::add_agent`].
     /// Refused like [`Self::add_expert`].
@@ -223,15 +246,23 @@ impl Discriminator {
         self.successes.len()
     }
 
+    /// Share of the goal square the held successful episodes cover (1 while `success_cells`
+    /// is 0); `success_share` is scaled by it.
+    pub fn success_coverage(&self) -> f64 {
+        self.coverage.fraction()
+    }
+
     /// How many of the expert half's `half` rows come from the successful agent episodes: the
     /// episodes join the demonstrations, so their share is their part of the two sets' rows,
-    /// capped at `success_share`; rounded, and never all of them.
+    /// capped at `success_share` times their coverage of the goal square; rounded, and never
+    /// all of them.
     fn success_rows_of(&self, half: usize) -> usize {
         let (own, demos) = (self.successes.len() as f64, self.expert.len() as f64);
         if own == 0.0 {
             return 0;
         }
-        let share = (own / (own + demos)).min(self.cfg.settings.success_share);
+        let cap = self.cfg.settings.success_share * self.coverage.fraction();
+        let share = (own / (own + demos)).min(cap);
         ((half as f64 * share).round() as usize).min(half.saturating_sub(1))
     }
 

@@ -31,6 +31,11 @@ pub struct DiscMetrics {
     /// it is off, and in reports written before it was recorded).
     #[serde(default)]
     pub success_rows: u64,
+    /// Share of the goal square's cells that the held successful episodes reach
+    /// (`success_cells`; 1 while coverage is off, 0 in reports written before it was
+    /// recorded). The success share is scaled by it.
+    #[serde(default)]
+    pub success_coverage: f64,
     /// Agent transitions received by this run (including those the replay has dropped).
     pub agent_samples_seen: u64,
     /// Inputs rejected by this run, over all sources.
@@ -65,6 +70,7 @@ mod tests {
             expert_rows: 1000,
             agent_rows: 4096,
             success_rows: 300,
+            success_coverage: 0.25,
             agent_samples_seen: 8192,
             rejected: 2,
             wall_s: 1.5,

@@ -21,6 +21,8 @@ run_s45n() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise" --t
 run_s45fs() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise-floor-success" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5-enoise-floor-success.toml "$@"; }
 run_succ() { "$bin" experiment paper --out "$out/thrower-5m-success" --tasks thrower --steps 5000000 --config results/calibrated/thrower-success.toml "$@"; }
 run_succ01() { "$bin" experiment paper --out "$out/thrower-5m-success0.1" --tasks thrower --steps 5000000 --config results/calibrated/thrower-success0.1.toml "$@"; }
+# success_share 0.3 scaled by the successes' coverage of the goal square (3 x 3 cells).
+run_cov() { "$bin" experiment paper --out "$out/thrower-5m-success0.3-cells3" --tasks thrower --steps 5000000 --config results/calibrated/thrower-success0.3-cells3.toml "$@"; }
 part=${1:-all}
 case $part in
   1|all) run --tasks thrower --trajectories 15 --algos gail,trgail --seeds 2 ;;&
@@ -142,5 +144,9 @@ case $part in
   101|all) run_succ01 --trajectories 15,10 --algos trgail --seed-list 2 ;;&
   102|all) run_succ01 --trajectories 15,10 --algos trgail --seed-list 3 ;;&
   103|all) run_succ01 --trajectories 15,10 --algos trgail --seed-list 4 ;;&
+  104|all) run_cov --trajectories 15,10 --algos trgail --seed-list 0 ;;&
+  105|all) run_cov --trajectories 15,10 --algos trgail --seed-list 1 ;;&
+  106|all) run_cov --trajectories 15,10 --algos trgail --seed-list 2 ;;&
+  107|all) run_cov --trajectories 15,10 --algos trgail --seed-list 3 ;;&
   *) ;;
 esac

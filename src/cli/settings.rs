@@ -223,6 +223,8 @@ pub struct DiscArgs {
     pub disc_success_share: Option<f64>,
     #[arg(long, value_name = "ROWS", help = h("Most rows of the agent's successful episodes kept for --disc-success-share.", "disc.success_replay"))]
     pub disc_success_replay: Option<usize>,
+    #[arg(long, value_name = "N", help = h("Scale --disc-success-share by how much of the goal square (N x N cells) the successful episodes cover (0 = off).", "disc.success_cells"))]
+    pub disc_success_cells: Option<usize>,
     #[arg(long, help = h("Most recent agent transitions the discriminator trains on.", "disc.agent_replay"))]
     pub disc_agent_replay: Option<usize>,
     #[arg(long, help = h("Discriminator gradient-penalty weight (0 = off).", "disc.grad_penalty"))]
@@ -249,6 +251,7 @@ impl DiscArgs {
         set(&mut d.expert_noise, &self.disc_expert_noise);
         set(&mut d.success_share, &self.disc_success_share);
         set(&mut d.success_replay, &self.disc_success_replay);
+        set(&mut d.success_cells, &self.disc_success_cells);
         set(&mut d.agent_replay, &self.disc_agent_replay);
         set(&mut d.grad_penalty, &self.grad_penalty);
         set(&mut d.entropy_bonus, &self.disc_entropy);

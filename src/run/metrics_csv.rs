@@ -11,7 +11,7 @@ use std::path::Path;
 pub const CSV_HEADER: &str = "version,env_steps,wall_s,env_steps_per_s,episodes,mean_score,mean_return,\
 policy_loss,value_loss,entropy,approx_kl,clipfrac,explained_variance,learning_rate,update_s,\
 lag_min,lag_mean,lag_max,stale_dropped,rejected,r_task,r_il,w_il,d_mean,success_rate,disc_version,bc_nll,bc_mse,\
-psi_clip_frac,d_loss,d_acc_agent,d_acc_expert,d_agent,d_expert,d_lr,d_success_rows";
+psi_clip_frac,d_loss,d_acc_agent,d_acc_expert,d_agent,d_expert,d_lr,d_success_rows,d_success_coverage";
 
 /// An open `metrics.csv` and the curve points of the rows it already held.
 pub struct MetricsCsv {

@@ -126,7 +126,7 @@ impl Monitor {
         let disc_version = rw.disc_version.map(|v| v.to_string()).unwrap_or_default();
         let _ = writeln!(
             self.csv,
-            "{},{},{:.3},{:.1},{},{:.3},{:.4},{:.6},{:.6},{:.5},{:.6},{:.5},{:.4},{:.3e},{:.4},{},{:.3},{},{},{},{:.5},{:.5},{:.4},{:.4},{:.3},{},{:.5},{:.5},{:.4},{:.5},{:.4},{:.4},{:.4},{:.4},{:.3e},{}",
+            "{},{},{:.3},{:.1},{},{:.3},{:.4},{:.6},{:.6},{:.5},{:.6},{:.5},{:.4},{:.3e},{:.4},{},{:.3},{},{},{},{:.5},{:.5},{:.4},{:.4},{:.3},{},{:.5},{:.5},{:.4},{:.5},{:.4},{:.4},{:.4},{:.4},{:.3e},{},{:.4}",
             r.version,
             r.env_steps,
             r.wall_s,
@@ -162,7 +162,8 @@ impl Monitor {
             d(|m| m.d_agent),
             d(|m| m.d_expert),
             d(|m| m.lr),
-            disc.as_ref().map(|m| m.success_rows.to_string()).unwrap_or_default()
+            disc.as_ref().map(|m| m.success_rows.to_string()).unwrap_or_default(),
+            d(|m| m.success_coverage)
         );
         let _ = self.csv.flush();
         let recent = self.points.last().map(|p| p.score).unwrap_or(f64::NAN);
