@@ -257,16 +257,21 @@ fn the_agents_successes_count_as_expert_behaviour() {
     // every agent row does, and to the success set, where the 1000 of them are half of the
     // pooled expert side (the cap of 0.5). Without `success_share` D scores fresh −0.6 rows as
     // agent behaviour; with it, as expert behaviour (expected D 0.5 / (0.5 + 0.1) ≈ 0.83).
+    // With `success_cells` 3 and every success on the same goal (one of the 9 cells of the
+    // goal square), the share is a ninth of the cap: expected D 0.056 / (0.056 + 0.1) ≈ 0.36.
     let (own, other) = (|n: usize| vec![-0.6f32; n * ACT], |n: usize| vec![0.4f32; n * ACT]);
-    let mean_d_on_successes = |success_share: f64| {
-        let mut d = unregularised(8, 2e-3, DiscSettings { success_share, ..DiscSettings::default() });
+    let mean_d_on_successes = |success_share: f64, success_cells: usize| {
+        let settings = DiscSettings { success_share, success_cells, ..DiscSettings::default() };
+        let mut d = unregularised(8, 2e-3, settings);
         let mut rng = ChaCha8Rng::seed_from_u64(21);
         let eo = obs_rows(&mut rng, 1000);
         d.add_expert(&eo, &other(1000)).expect("fits");
         for _ in 0..10 {
             let o = obs_rows(&mut rng, 900);
             d.add_agent(&o, &uniform_acts(&mut rng, 900)).expect("fits");
-            let (so, sa) = (obs_rows(&mut rng, 100), own(100));
+            let (mut so, sa) = (obs_rows(&mut rng, 100), own(100));
+            // The goal (columns 20 and 21) of the episode's first row, where coverage reads it.
+            so[20..22].copy_from_slice(&[1.0, 1.0]);
             d.add_agent(&so, &sa).expect("fits");
             d.add_success(&so, &sa).expect("fits");
         }
@@ -278,8 +283,13 @@ fn the_agents_successes_count_as_expert_behaviour() {
         let p = d.prob(&o, &own(HELD_OUT)).expect("fits");
         p.iter().map(|&x| f64::from(x)).sum::<f64>() / p.len() as f64
     };
-    let (plain, shared) = (mean_d_on_successes(0.0), mean_d_on_successes(0.5));
-    eprintln!("mean D on held-out success-like rows: {plain:.3} plain, {shared:.3} with success_share 0.5");
+    let (plain, shared) = (mean_d_on_successes(0.0, 0), mean_d_on_successes(0.5, 0));
+    let bunched = mean_d_on_successes(0.5, 3);
+    eprintln!(
+        "mean D on held-out success-like rows: {plain:.3} plain, {shared:.3} with success_share 0.5, \
+         {bunched:.3} with that share scaled by one cell of 9"
+    );
     assert!(plain < 0.2, "{plain}");
     assert!(shared > 0.6, "{shared}");
+    assert!(bunched > plain + 0.1 && bunched < shared - 0.2, "{bunched}");
 }
