@@ -23,6 +23,9 @@ run_succ() { "$bin" experiment paper --out "$out/thrower-5m-success" --tasks thr
 run_succ01() { "$bin" experiment paper --out "$out/thrower-5m-success0.1" --tasks thrower --steps 5000000 --config results/calibrated/thrower-success0.1.toml "$@"; }
 # success_share 0.3 scaled by the successes' coverage of the goal square (3 x 3 cells).
 run_cov() { "$bin" experiment paper --out "$out/thrower-5m-success0.3-cells3" --tasks thrower --steps 5000000 --config results/calibrated/thrower-success0.3-cells3.toml "$@"; }
+# Striker at its 3M budget with the agent's successes on D's expert side.
+run_scov() { "$bin" experiment paper --out "$out/striker-3m-success0.3-cells3" --tasks striker --steps 3000000 --config results/calibrated/striker-success0.3-cells3.toml "$@"; }
+run_ssucc01() { "$bin" experiment paper --out "$out/striker-3m-success0.1" --tasks striker --steps 3000000 --config results/calibrated/striker-success0.1.toml "$@"; }
 part=${1:-all}
 case $part in
   1|all) run --tasks thrower --trajectories 15 --algos gail,trgail --seeds 2 ;;&
@@ -148,5 +151,7 @@ case $part in
   105|all) run_cov --trajectories 15,10 --algos trgail --seed-list 1 ;;&
   106|all) run_cov --trajectories 15,10 --algos trgail --seed-list 2 ;;&
   107|all) run_cov --trajectories 15,10 --algos trgail --seed-list 3 ;;&
+  108|all) run_scov --trajectories 10,5 --algos trgail --seed-list 0,4 ;;&
+  109|all) run_ssucc01 --trajectories 10,5 --algos trgail --seed-list 0,4 ;;&
   *) ;;
 esac
