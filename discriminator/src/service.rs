@@ -702,7 +702,10 @@ mod tests {
             }
             let mut s = DiscService::new(disc_sharing(share), DiscServiceConfig { max_steps: Some(5), ..config() });
             let summary = run(&mut s, &mut io);
-            (summary.success_episodes, io.reports.last().unwrap().success_rows, s.disc.success_len())
+            let report = io.reports.last().unwrap();
+            // Coverage is off (`success_cells` 0): every success counts, reported as 1.
+            assert_eq!(report.success_coverage, 1.0);
+            (summary.success_episodes, report.success_rows, s.disc.success_len())
         };
         assert_eq!(rows(0.0), (0, 0, 0));
         // Random fragments end an episode at a tenth of their steps and carry a task reward
