@@ -113,6 +113,11 @@ variants=(
   # 10- and 15-trajectory Thrower cells, and whether GAIL, which the matched noise left at 0,
   # finds the far throws when only the policy's early narrowing is stopped.
   "logstd1.5-floor|--init-log-std 1.5 --min-log-std 0.5"
+  # Striker's TRGAIL runs still climb at the 3M budget (the last updates' training score 43-65,
+  # success 0.7-0.97): the policy's pace. Twice the learning rate (still annealed), and half the
+  # samples per PPO update (2,048: twice the updates, minibatches of 64).
+  "lr6e-4|--lr 0.0006"
+  "batch2k|--steps-per-update 2048"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"
