@@ -153,5 +153,7 @@ case $part in
   107|all) run_cov --trajectories 15,10 --algos trgail --seed-list 3 ;;&
   108|all) run_scov --trajectories 10,5 --algos trgail --seed-list 0,4 ;;&
   109|all) run_ssucc01 --trajectories 10,5 --algos trgail --seed-list 0,4 ;;&
+  110|all) run_cov --trajectories 15 --algos trgail --seed-list 4 ;;&
+  111|all) run_cov --trajectories 10 --algos trgail --seed-list 4 ;;&
   *) ;;
 esac
