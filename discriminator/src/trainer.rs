@@ -198,7 +198,7 @@ impl Discriminator {
     /// Checks `obs`/`act` (whole rows, finite obs; actions may hold anything, they are
     /// clipped), then adds them to `set`, merging the obs into the normalizer if `merge`.
     fn add(&mut self, set: Set, obs: &[f32], act: &[f32], merge: bool) -> Result<(), DiscError> {
-        self.rows(obs, act)?;
+        let rows = self.rows(obs, act)?;
         if let Some((index, &value)) = obs.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(DiscError::NonFinite { index, value });
         }
@@ -212,8 +212,7 @@ impl Discriminator {
                 self.agent.push(obs, act);
             }
             Set::Success => {
-                let rows = obs.len() / self.cfg.obs_dim;
-                self.coverage.add_episode(&obs[..self.cfg.obs_dim.min(obs.len())], rows);
+                self.coverage.add_episode(obs.get(..self.cfg.obs_dim).unwrap_or_default(), rows);
                 self.successes.push(obs, act);
             }
         }
