@@ -236,6 +236,7 @@ fn train_config_file_reruns_and_bad_configs_are_refused() {
     assert_clean_error(&["train", "--disc-success-cells", "33", "--no-progress"], "success_cells 33 (0..=32)");
     let bad_goal = temp_file("badgoal.toml", "[disc]\nsuccess_share = 0.1\nsuccess_cells = 3\nsuccess_goal = [20, 23]\n");
     assert_clean_error(&["train", "--config", &bad_goal, "--no-progress"], "success_goal [20, 23]: the goal's columns must be below obs_dim 23");
+    assert_clean_error(&["train", "--disc-ignore-obs", "20,21,30", "--no-progress"], "ignore_obs [20, 21, 30]: column 30 is not below obs_dim 23");
 }
 
 /// Every `[config KEY; default: VALUE]` in a role's `--help`.

@@ -267,7 +267,8 @@ mod tests {
         ] {
             let (obs_dim, act_dim) = (23, 7);
             let mut vm = VarMap::new();
-            let net = DiscriminatorNet::init(&mut vm, obs_dim, vec![-1.0; act_dim], vec![1.0; act_dim], &hidden, crate::DiscInputs::ObsAction, &mut rng).unwrap();
+            let cfg = crate::DiscConfig { settings: crate::DiscSettings { hidden: hidden.clone(), ..Default::default() }, ..Default::default() };
+            let net = DiscriminatorNet::init(&mut vm, &cfg, &mut rng).unwrap();
             let vars: Vec<_> = vm.data().lock().unwrap().iter().map(|(k, v)| (k.clone(), v.clone())).collect();
             let adam = Adam::new(vars, 1e-8).unwrap();
             let in_dim = obs_dim + act_dim;

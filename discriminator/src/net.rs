@@ -1,5 +1,6 @@
 //! [`DiscriminatorNet`]: an MLP on `[normalized obs ‖ action scaled onto [−1, 1]]` (or on the
-//! normalized obs alone, [`DiscInputs::Obs`]) giving one logit per row.
+//! normalized obs alone, [`DiscInputs::Obs`]) giving one logit per row. Observation columns
+//! it is told to ignore enter as 0, and its first layer's weights on them are 0.
 
 use candle_core::{DType, Device, Tensor};
 use candle_nn::{VarBuilder, VarMap};
@@ -8,6 +9,7 @@ use trgail_nets::{disc_action, disc_layer_dims, disc_tensors, init_mlp, Mlp, DIS
 
 use crate::error::DiscError;
 use crate::settings::DiscInputs;
+use crate::trainer::DiscConfig;
 
 /// The discriminator MLP (nets' [`Mlp`]): hidden layers `disc.l{i}` (tanh), head `disc.logit`.
 #[derive(Debug, Clone)]
@@ -18,20 +20,19 @@ pub struct DiscriminatorNet {
     act_low: Vec<f32>,
     act_high: Vec<f32>,
     inputs: DiscInputs,
+    /// Observation columns fed to the net as 0 (sorted, each below `obs_dim`).
+    ignored_obs: Vec<usize>,
 }
 
 impl DiscriminatorNet {
-    /// The net's variables under `vb.pp("disc")`. Actions are clipped to
-    /// `[act_low[j], act_high[j]]` (both of length `act_dim`, the task's action width, even
-    /// when D does not read them) and mapped onto [−1, 1] before use.
-    pub fn new(
-        vb: &VarBuilder,
-        obs_dim: usize,
-        act_low: Vec<f32>,
-        act_high: Vec<f32>,
-        hidden: &[usize],
-        inputs: DiscInputs,
-    ) -> Result<Self, DiscError> {
+    /// The net's variables under `vb.pp("disc")`, shaped by `cfg`: its observation width, its
+    /// action range (actions are clipped to `[act_low[j], act_high[j]]` and mapped onto
+    /// [−1, 1] before use; its length is the task's action width, even when D does not read
+    /// actions), and its settings' `hidden`, `inputs` and `ignore_obs` (those observation
+    /// columns are fed to the net as 0; each must be below `obs_dim`).
+    pub fn new(vb: &VarBuilder, cfg: &DiscConfig) -> Result<Self, DiscError> {
+        let (obs_dim, hidden, inputs) = (cfg.obs_dim, &cfg.settings.hidden, cfg.settings.inputs);
+        let (act_low, act_high) = (cfg.act_low.clone(), cfg.act_high.clone());
         let act_dim = act_low.len();
         if act_high.len() != act_dim || act_dim == 0 || obs_dim == 0 {
             return Err(DiscError::Config(format!(
@@ -49,6 +50,12 @@ impl DiscriminatorNet {
         if hidden.is_empty() || hidden.contains(&0) {
             return Err(DiscError::Config(format!("hidden widths {hidden:?}")));
         }
+        let mut ignored_obs = cfg.settings.ignore_obs.clone();
+        if let Some(c) = ignored_obs.iter().find(|&&c| c >= obs_dim) {
+            return Err(DiscError::Config(format!("ignored column {c} (obs_dim {obs_dim})")));
+        }
+        ignored_obs.sort_unstable();
+        ignored_obs.dedup();
         let dims = disc_layer_dims(inputs.width(obs_dim, act_dim), hidden);
         Ok(Self {
             mlp: Mlp::new(&vb.pp(DISC_PREFIX), &dims, DISC_HEAD)?,
@@ -57,30 +64,46 @@ impl DiscriminatorNet {
             act_low,
             act_high,
             inputs,
+            ignored_obs,
         })
     }
 
     /// A new net in `varmap` (which should hold no `disc.*` yet), orthogonally initialised:
-    /// gain √2 hidden, 1 on the logit head, zero biases.
-    pub fn init<R: Rng + ?Sized>(
-        varmap: &mut VarMap,
-        obs_dim: usize,
-        act_low: Vec<f32>,
-        act_high: Vec<f32>,
-        hidden: &[usize],
-        inputs: DiscInputs,
-        rng: &mut R,
-    ) -> Result<Self, DiscError> {
+    /// gain √2 hidden, 1 on the logit head, zero biases; then the first layer's weights on the
+    /// `ignored_obs` columns are set to 0. Those columns enter every training batch as 0, so
+    /// their weights get no gradient (neither the loss's nor the gradient penalty's) and stay
+    /// 0: a snapshot, scored on the raw columns, ignores them too.
+    pub fn init<R: Rng + ?Sized>(varmap: &mut VarMap, cfg: &DiscConfig, rng: &mut R) -> Result<Self, DiscError> {
         let vb = VarBuilder::from_varmap(varmap, DType::F32, &Device::Cpu);
-        let net = Self::new(&vb, obs_dim, act_low, act_high, hidden, inputs)?;
-        init_mlp(
-            varmap,
-            &disc_tensors(net.in_dim(), hidden),
-            DISC_HEAD,
-            1.0,
-            rng,
-        )?;
+        let net = Self::new(&vb, cfg)?;
+        let tensors = disc_tensors(net.in_dim(), &cfg.settings.hidden);
+        init_mlp(varmap, &tensors, DISC_HEAD, 1.0, rng)?;
+        if !net.ignored_obs.is_empty() {
+            net.zero_ignored_weights(varmap, &tensors[0].0)?;
+        }
         Ok(net)
+    }
+
+    /// Sets the columns `ignored_obs` of the first layer's weight (`name`, `[h, in_dim]`) in
+    /// `varmap` to 0.
+    fn zero_ignored_weights(&self, varmap: &mut VarMap, name: &str) -> Result<(), DiscError> {
+        let w = {
+            let data = varmap.data().lock().unwrap_or_else(|e| e.into_inner());
+            let var = data
+                .get(name)
+                .ok_or_else(|| DiscError::Config(format!("no variable {name}")))?;
+            var.as_tensor().clone()
+        };
+        let (rows, cols) = w.dims2()?;
+        let mut values = w.flatten_all()?.to_vec1::<f32>()?;
+        for row in values.chunks_exact_mut(cols) {
+            for &c in &self.ignored_obs {
+                row[c] = 0.0;
+            }
+        }
+        let zeroed = Tensor::from_vec(values, (rows, cols), &Device::Cpu)?;
+        varmap.set_one(name, &zeroed)?;
+        Ok(())
     }
 
     /// Observation width.
@@ -98,13 +121,18 @@ impl DiscriminatorNet {
         self.inputs
     }
 
+    /// The observation columns fed to the net as 0 (sorted).
+    pub fn ignored_obs(&self) -> &[usize] {
+        &self.ignored_obs
+    }
+
     /// D's input width: `obs_dim + act_dim`, or `obs_dim` when it reads the obs alone.
     pub fn in_dim(&self) -> usize {
         self.inputs.width(self.obs_dim, self.act_dim)
     }
 
-    /// The input rows `[n × in_dim]` row-major: rows of `obs_norm` (already normalized),
-    /// each followed (when D reads actions) by its row of `act` through [`disc_action`]
+    /// The input rows `[n × in_dim]` row-major: rows of `obs_norm` (already normalized, the
+    /// ignored columns set to 0), each followed (when D reads actions) by its row of `act` through [`disc_action`]
     /// (clipped to the control range and mapped onto [−1, 1]). The caller checked that both
     /// hold `n` whole rows.
     pub fn input_rows(&self, obs_norm: &[f32], act: &[f32], n: usize) -> Vec<f32> {
@@ -114,7 +142,11 @@ impl DiscriminatorNet {
             .zip(act.chunks_exact(self.act_dim))
             .take(n)
         {
+            let start = x.len();
             x.extend_from_slice(o);
+            for &c in &self.ignored_obs {
+                x[start + c] = 0.0;
+            }
             if !self.inputs.uses_action() {
                 continue;
             }

@@ -114,6 +114,14 @@ pub struct DiscSettings {
     /// The observation columns of the goal's x and y, for `success_cells` (20 and 21 in every
     /// trgail task).
     pub success_goal: [usize; 2],
+    /// Observation columns D does not read (0-based, each below `obs_dim`): they enter D as 0
+    /// while it trains, and the first layer's weights on them start and stay 0, so every
+    /// snapshot scores rows that differ only in these columns alike. Dropping the goal's
+    /// columns (`[20, 21, 22]` in every trgail task) leaves D to judge the arm's and the
+    /// object's motion whatever the goal, so it cannot tell the demonstrations' few goals from
+    /// the agent's others; the task reward then decides where the motion must aim. Empty = D
+    /// reads every column (the default).
+    pub ignore_obs: Vec<usize>,
 }
 
 impl Default for DiscSettings {
@@ -137,6 +145,7 @@ impl Default for DiscSettings {
             success_replay: 20_000,
             success_cells: 0,
             success_goal: [20, 21],
+            ignore_obs: Vec::new(),
         }
     }
 }

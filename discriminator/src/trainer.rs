@@ -83,7 +83,35 @@ impl DiscConfig {
                 self.obs_dim
             ));
         }
+        self.check_ignored_columns()?;
         self.settings.validate()
+    }
+
+    /// `ignore_obs`: distinct columns below `obs_dim`, and at least one column left for D to
+    /// read when it reads the observation alone.
+    fn check_ignored_columns(&self) -> Result<(), DiscError> {
+        let cols = &self.settings.ignore_obs;
+        let mut seen = vec![false; self.obs_dim];
+        for &c in cols {
+            match seen.get_mut(c) {
+                None => {
+                    return Err(DiscError::Config(format!(
+                        "ignore_obs {cols:?}: column {c} is not below obs_dim {}",
+                        self.obs_dim
+                    )))
+                }
+                Some(true) => {
+                    return Err(DiscError::Config(format!("ignore_obs {cols:?}: column {c} is listed twice")))
+                }
+                Some(s) => *s = true,
+            }
+        }
+        if !self.settings.inputs.uses_action() && seen.iter().all(|&s| s) {
+            return Err(DiscError::Config(format!(
+                "ignore_obs {cols:?} drops every column, and with inputs = \"obs\" D would read nothing"
+            )));
+        }
+        Ok(())
     }
 }
 
@@ -139,15 +167,7 @@ impl Discriminator {
         cfg.validate()?;
         let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
         let mut varmap = VarMap::new();
-        let net = DiscriminatorNet::init(
-            &mut varmap,
-            cfg.obs_dim,
-            cfg.act_low.clone(),
-            cfg.act_high.clone(),
-            &cfg.settings.hidden,
-            cfg.settings.inputs,
-            &mut rng,
-        )?;
+        let net = DiscriminatorNet::init(&mut varmap, &cfg, &mut rng)?;
         let vars: Vec<_> = {
             let data = varmap.data().lock().unwrap_or_else(|e| e.into_inner());
             data.iter().map(|(k, v)| (k.clone(), v.clone())).collect()

@@ -12,7 +12,9 @@ use std::time::Instant;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr_free::gaussian;
-use trgail_discriminator::{DiscConfig, DiscSettings, Discriminator};
+use trgail_discriminator::{DiscConfig, DiscInputs, DiscSettings, Discriminator};
+use trgail_nets::DiscScorer;
+use trgail_proto::Header;
 
 const OBS: usize = 23;
 const ACT: usize = 7;
@@ -175,6 +177,24 @@ fn options_and_errors() {
         ..DiscConfig::default()
     })
     .is_err());
+    let ignoring = |ignore_obs: Vec<usize>, inputs: DiscInputs| {
+        Discriminator::new(DiscConfig {
+            settings: DiscSettings { ignore_obs, inputs, ..DiscSettings::default() },
+            ..DiscConfig::default()
+        })
+        .err()
+        .map(|e| e.to_string())
+    };
+    assert_eq!(ignoring(vec![20, 21, 22], DiscInputs::Obs), None);
+    assert_eq!(ignoring((0..OBS).collect(), DiscInputs::ObsAction), None, "the action is left");
+    for (cols, inputs, says) in [
+        (vec![20, 23], DiscInputs::ObsAction, "column 23 is not below obs_dim 23"),
+        (vec![4, 4], DiscInputs::ObsAction, "column 4 is listed twice"),
+        ((0..OBS).collect(), DiscInputs::Obs, "D would read nothing"),
+    ] {
+        let err = ignoring(cols, inputs).expect("refused");
+        assert!(err.contains(says), "{err}");
+    }
 }
 
 #[test]
@@ -292,4 +312,61 @@ fn the_agents_successes_count_as_expert_behaviour() {
     assert!(plain < 0.2, "{plain}");
     assert!(shared > 0.6, "{shared}");
     assert!(bunched > plain + 0.1 && bunched < shared - 0.2, "{bunched}");
+}
+
+#[test]
+fn ignored_columns_are_invisible_to_d() {
+    // Expert and agent rows share every distribution but one: observation column 5 is +2 on
+    // expert rows and −2 on agent rows (both act uniformly at random). D separates them by that
+    // column alone; told to ignore it, D stays at chance, its first layer's weights on the
+    // column stay exactly 0 (under the gradient penalty too), and the published snapshot scores
+    // a row the same whatever the column holds.
+    const COL: usize = 5;
+    let train = |ignore_obs: Vec<usize>, regularised: bool| {
+        let settings = DiscSettings { ignore_obs, ..DiscSettings::default() };
+        let mut d = if regularised {
+            Discriminator::new(DiscConfig { seed: 9, settings, ..DiscConfig::default() }).expect("valid config")
+        } else {
+            unregularised(9, 2e-3, settings)
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(31);
+        for (shift, expert) in [(2.0, true), (-2.0, false)] {
+            let mut o = obs_rows(&mut rng, 4000);
+            o.chunks_exact_mut(OBS).for_each(|row| row[COL] = shift + 0.1 * gaussian(&mut rng));
+            let a = uniform_acts(&mut rng, 4000);
+            if expert { d.add_expert(&o, &a) } else { d.add_agent(&o, &a) }.expect("fits");
+        }
+        let mut m = None;
+        for _ in 0..400 {
+            m = Some(d.train_step().expect("a step"));
+        }
+        (d, m.expect("steps ran"))
+    };
+    let (_, seen) = train(Vec::new(), false);
+    let (blind, unseen) = train(vec![COL], false);
+    let (penalised, _) = train(vec![COL], true);
+    eprintln!(
+        "mean D expert / agent: {:.3} / {:.3} reading column {COL}, {:.3} / {:.3} ignoring it",
+        seen.d_expert, seen.d_agent, unseen.d_expert, unseen.d_agent
+    );
+    assert!(seen.d_expert > 0.9 && seen.d_agent < 0.1, "{seen:?}");
+    assert!((unseen.d_expert - 0.5).abs() < 0.1 && (unseen.d_agent - 0.5).abs() < 0.1, "{unseen:?}");
+    for d in [&blind, &penalised] {
+        assert_eq!(d.net().ignored_obs(), &[COL]);
+        let data = d.varmap().data().lock().expect("varmap");
+        let w = data["disc.l0.weight"].as_tensor().to_vec2::<f32>().expect("a matrix");
+        assert!(w.iter().all(|row| row[COL] == 0.0), "weights on the ignored column moved");
+        assert!(w.iter().any(|row| row[COL + 1] != 0.0));
+    }
+    let scorer = DiscScorer::from_snapshot(&penalised.snapshot(Header::new("run", "disc", 1)).expect("snapshot"))
+        .expect("a valid snapshot");
+    let mut o = obs_rows(&mut ChaCha8Rng::seed_from_u64(32), 2);
+    o[OBS + COL] = o[COL] + 3.0;
+    o.copy_within(..COL, OBS);
+    o.copy_within(COL + 1..OBS, OBS + COL + 1);
+    let a = vec![0.3; 2 * ACT];
+    let l = scorer.logits(&o, &a).expect("fits");
+    assert_eq!(l[0], l[1], "rows differing in the ignored column alone");
+    let trained = penalised.logits(&o, &a).expect("fits");
+    assert!(trained.iter().zip(&l).all(|(t, s)| (t - s).abs() < 1e-4), "{trained:?} against {l:?}");
 }

@@ -26,6 +26,9 @@ run_cov() { "$bin" experiment paper --out "$out/thrower-5m-success0.3-cells3" --
 # Striker at its 3M budget with the agent's successes on D's expert side.
 run_scov() { "$bin" experiment paper --out "$out/striker-3m-success0.3-cells3" --tasks striker --steps 3000000 --config results/calibrated/striker-success0.3-cells3.toml "$@"; }
 run_ssucc01() { "$bin" experiment paper --out "$out/striker-3m-success0.1" --tasks striker --steps 3000000 --config results/calibrated/striker-success0.1.toml "$@"; }
+# The defaults with D blind to the goal's columns (disc.ignore_obs = [20, 21, 22]).
+run_nog() { "$bin" experiment paper --out "$out/thrower-5m-nogoal" --tasks thrower --steps 5000000 --config results/calibrated/disc-nogoal.toml "$@"; }
+run_snog() { "$bin" experiment paper --out "$out/striker-3m-nogoal" --tasks striker --steps 3000000 --config results/calibrated/disc-nogoal.toml "$@"; }
 part=${1:-all}
 case $part in
   1|all) run --tasks thrower --trajectories 15 --algos gail,trgail --seeds 2 ;;&
@@ -155,5 +158,12 @@ case $part in
   109|all) run_ssucc01 --trajectories 10,5 --algos trgail --seed-list 0,4 ;;&
   110|all) run_cov --trajectories 15 --algos trgail --seed-list 4 ;;&
   111|all) run_cov --trajectories 10 --algos trgail --seed-list 4 ;;&
+  112|all) run_snog --trajectories 10 --algos trgail --seed-list 0,1,2,3,4 ;;&
+  113|all) run_snog --trajectories 5 --algos trgail --seed-list 0,1,2,3,4 ;;&
+  114|all) run_nog --trajectories 15,10 --algos trgail --seed-list 0 ;;&
+  115|all) run_nog --trajectories 15,10 --algos trgail --seed-list 1 ;;&
+  116|all) run_nog --trajectories 15,10 --algos trgail --seed-list 2 ;;&
+  117|all) run_nog --trajectories 15,10 --algos trgail --seed-list 3 ;;&
+  118|all) run_nog --trajectories 15,10 --algos trgail --seed-list 4 ;;&
   *) ;;
 esac

@@ -225,6 +225,8 @@ pub struct DiscArgs {
     pub disc_success_replay: Option<usize>,
     #[arg(long, value_name = "N", help = h("Scale --disc-success-share by how much of the goal square (N x N cells) the successful episodes cover (0 = off).", "disc.success_cells"))]
     pub disc_success_cells: Option<usize>,
+    #[arg(long, value_name = "COL,COL", value_delimiter = ',', help = h("Observation columns the discriminator does not read, comma-separated (e.g. 20,21,22, the goal's): it judges the motion whatever the goal.", "disc.ignore_obs"))]
+    pub disc_ignore_obs: Option<Vec<usize>>,
     #[arg(long, help = h("Most recent agent transitions the discriminator trains on.", "disc.agent_replay"))]
     pub disc_agent_replay: Option<usize>,
     #[arg(long, help = h("Discriminator gradient-penalty weight (0 = off).", "disc.grad_penalty"))]
@@ -252,6 +254,7 @@ impl DiscArgs {
         set(&mut d.success_share, &self.disc_success_share);
         set(&mut d.success_replay, &self.disc_success_replay);
         set(&mut d.success_cells, &self.disc_success_cells);
+        set(&mut d.ignore_obs, &self.disc_ignore_obs);
         set(&mut d.agent_replay, &self.disc_agent_replay);
         set(&mut d.grad_penalty, &self.grad_penalty);
         set(&mut d.entropy_bonus, &self.disc_entropy);
