@@ -16,6 +16,7 @@
 //! ```
 //!
 //! - [`DiscriminatorNet`]: the MLP (tanh hidden layers, one logit), under `vb.pp("disc")`;
+//!   the observation columns of `ignore_obs` enter it as 0, on first-layer weights held at 0;
 //!   its tensor schema is nets' [`disc_tensors`](trgail_nets::disc_tensors).
 //! - [`Discriminator`]: net + observation normalizer + Adam (nets'
 //!   [`Adam`](trgail_nets::Adam): host-side moments, global gradient-norm clipping) +
