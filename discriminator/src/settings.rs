@@ -119,8 +119,9 @@ pub struct DiscSettings {
     /// snapshot scores rows that differ only in these columns alike. Dropping the goal's
     /// columns (`[20, 21, 22]` in every trgail task) leaves D to judge the arm's and the
     /// object's motion whatever the goal, so it cannot tell the demonstrations' few goals from
-    /// the agent's others; the task reward then decides where the motion must aim. Empty = D
-    /// reads every column (the default).
+    /// the agent's others; the task reward then decides where the motion must aim. On Striker
+    /// and Thrower that moved no TRGAIL score beyond the seed spread (README, "A discriminator
+    /// blind to the goal"). Empty = D reads every column (the default).
     pub ignore_obs: Vec<usize>,
 }
 
@@ -227,6 +228,9 @@ mod tests {
         let s: DiscSettings = serde_json::from_str(r#"{"inputs": "obs"}"#).unwrap();
         assert_eq!(s.inputs, DiscInputs::Obs);
         assert!(serde_json::from_str::<DiscSettings>(r#"{"inputs": "action"}"#).is_err());
+        let s: DiscSettings = serde_json::from_str(r#"{"ignore_obs": [20, 21, 22]}"#).unwrap();
+        assert_eq!((s.ignore_obs, DiscSettings::default().ignore_obs), (vec![20, 21, 22], vec![]));
+        assert!(serde_json::from_str::<DiscSettings>(r#"{"ignore_obs": [-1]}"#).is_err());
         assert_eq!(("obs".parse(), "obs-action".parse()), (Ok(DiscInputs::Obs), Ok(DiscInputs::ObsAction)));
         assert!("state".parse::<DiscInputs>().unwrap_err().contains("obs-action or obs"));
         assert_eq!((DiscInputs::Obs.width(23, 7), DiscInputs::ObsAction.width(23, 7)), (23, 30));
