@@ -35,7 +35,8 @@ use trgail_nets::{disc_tensors, CheckpointError, ObsNormalizer};
 use trgail_proto::ObsNormState;
 
 use crate::error::DiscError;
-use crate::trainer::{DiscConfig, Discriminator};
+use crate::config::DiscConfig;
+use crate::trainer::Discriminator;
 
 /// Format tag of `meta.json`; a checkpoint of another format is refused.
 /// Format 2 nests the hyper-parameters under `config.settings` (a `DiscSettings`).

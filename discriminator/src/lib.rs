@@ -41,6 +41,7 @@
 mod agent_noise;
 mod buffer;
 mod checkpoint;
+mod config;
 mod coverage;
 mod error;
 mod host_step;
@@ -64,4 +65,5 @@ pub use service::{
 };
 pub use settings::{DiscInputs, DiscSettings};
 pub use successes::{SuccessEpisode, SuccessEpisodes, MAX_EPISODE_ROWS, MAX_OPEN_ROWS};
-pub use trainer::{DiscConfig, Discriminator, Metrics, DISC_ADAM_EPS};
+pub use config::DiscConfig;
+pub use trainer::{Discriminator, Metrics, DISC_ADAM_EPS};

@@ -7,9 +7,9 @@ use candle_nn::{VarBuilder, VarMap};
 use rand::Rng;
 use trgail_nets::{disc_action, disc_layer_dims, disc_tensors, init_mlp, Mlp, DISC_HEAD, DISC_PREFIX};
 
+use crate::config::DiscConfig;
 use crate::error::DiscError;
 use crate::settings::DiscInputs;
-use crate::trainer::DiscConfig;
 
 /// The discriminator MLP (nets' [`Mlp`]): hidden layers `disc.l{i}` (tanh), head `disc.logit`.
 #[derive(Debug, Clone)]

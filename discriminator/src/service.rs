@@ -544,7 +544,7 @@ impl DiscService {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::trainer::DiscConfig;
+    use crate::config::DiscConfig;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
     use std::collections::VecDeque;
