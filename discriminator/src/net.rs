@@ -20,42 +20,22 @@ pub struct DiscriminatorNet {
     act_low: Vec<f32>,
     act_high: Vec<f32>,
     inputs: DiscInputs,
-    /// Observation columns fed to the net as 0 (sorted, each below `obs_dim`).
+    /// Observation columns fed to the net as 0 (distinct, each below `obs_dim`).
     ignored_obs: Vec<usize>,
 }
 
 impl DiscriminatorNet {
-    /// The net's variables under `vb.pp("disc")`, shaped by `cfg`: its observation width, its
-    /// action range (actions are clipped to `[act_low[j], act_high[j]]` and mapped onto
-    /// [−1, 1] before use; its length is the task's action width, even when D does not read
-    /// actions), and its settings' `hidden`, `inputs` and `ignore_obs` (those observation
-    /// columns are fed to the net as 0; each must be below `obs_dim`).
+    /// The net's variables under `vb.pp("disc")`, shaped by `cfg` after checking it with
+    /// [`DiscConfig::validate`]: its observation width, its action range (actions are clipped
+    /// to `[act_low[j], act_high[j]]` and mapped onto [−1, 1] before use; its length is the
+    /// task's action width, even when D does not read actions), and its settings' `hidden`,
+    /// `inputs` and `ignore_obs` (those observation columns are fed to the net as 0).
     pub fn new(vb: &VarBuilder, cfg: &DiscConfig) -> Result<Self, DiscError> {
+        cfg.validate()?;
         let (obs_dim, hidden, inputs) = (cfg.obs_dim, &cfg.settings.hidden, cfg.settings.inputs);
         let (act_low, act_high) = (cfg.act_low.clone(), cfg.act_high.clone());
         let act_dim = act_low.len();
-        if act_high.len() != act_dim || act_dim == 0 || obs_dim == 0 {
-            return Err(DiscError::Config(format!(
-                "obs_dim {obs_dim}, act_low {act_dim} and act_high {} values",
-                act_high.len()
-            )));
-        }
-        if act_low
-            .iter()
-            .zip(&act_high)
-            .any(|(l, h)| l.is_nan() || h.is_nan() || l > h)
-        {
-            return Err(DiscError::Config("act_low must be ≤ act_high".into()));
-        }
-        if hidden.is_empty() || hidden.contains(&0) {
-            return Err(DiscError::Config(format!("hidden widths {hidden:?}")));
-        }
-        let mut ignored_obs = cfg.settings.ignore_obs.clone();
-        if let Some(c) = ignored_obs.iter().find(|&&c| c >= obs_dim) {
-            return Err(DiscError::Config(format!("ignored column {c} (obs_dim {obs_dim})")));
-        }
-        ignored_obs.sort_unstable();
-        ignored_obs.dedup();
+        let ignored_obs = cfg.settings.ignore_obs.clone();
         let dims = disc_layer_dims(inputs.width(obs_dim, act_dim), hidden);
         Ok(Self {
             mlp: Mlp::new(&vb.pp(DISC_PREFIX), &dims, DISC_HEAD)?,
@@ -121,7 +101,7 @@ impl DiscriminatorNet {
         self.inputs
     }
 
-    /// The observation columns fed to the net as 0 (sorted).
+    /// The observation columns fed to the net as 0 (the settings' `ignore_obs`).
     pub fn ignored_obs(&self) -> &[usize] {
         &self.ignored_obs
     }

@@ -67,9 +67,8 @@ enum Set {
 
 impl Discriminator {
     /// A freshly initialised discriminator (the config is checked with
-    /// [`DiscConfig::validate`]).
+    /// [`DiscConfig::validate`] as its net is built, [`DiscriminatorNet::new`]).
     pub fn new(cfg: DiscConfig) -> Result<Self, DiscError> {
-        cfg.validate()?;
         let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
         let mut varmap = VarMap::new();
         let net = DiscriminatorNet::init(&mut varmap, &cfg, &mut rng)?;
