@@ -172,6 +172,10 @@ pub struct TrainConfig {
     pub steps_per_update: usize,
     /// Accept fragments at most this many policy versions old (0 = synchronous).
     pub max_policy_lag: u64,
+    /// Step-to-step correlation ρ in `[0, 1)` of the actors' action noise ε
+    /// ([`trgail_actor::ActionNoise`]: each ε still N(0, 1), so the policy's log-densities
+    /// are unchanged). 0 = white noise, a fresh draw every step.
+    pub noise_correlation: f64,
     /// Checkpoint every this many updates (0 = only at the end).
     pub checkpoint_every: u64,
     /// Episodes of the deterministic evaluation of the final and best policies.
@@ -209,6 +213,7 @@ impl Default for TrainConfig {
             fragment_steps: 256,
             steps_per_update: 0,
             max_policy_lag: 1,
+            noise_correlation: 0.0,
             checkpoint_every: 10,
             eval_episodes: 100,
             seed: 0,
@@ -291,6 +296,12 @@ impl TrainConfig {
         }
         if self.algo.uses_demos() && self.trajectories == 0 {
             anyhow::bail!("trajectories must be at least 1 for {}", self.algo);
+        }
+        if !(0.0..1.0).contains(&self.noise_correlation) {
+            anyhow::bail!(
+                "noise_correlation must be in [0, 1) (0 = white noise; 0.9 keeps ε for about 10 steps), got {}",
+                self.noise_correlation
+            );
         }
         if !(0.0..=1.0).contains(&self.demo_starts) {
             anyhow::bail!("demo_starts must be a fraction in 0..=1, got {}", self.demo_starts);

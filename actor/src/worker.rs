@@ -6,7 +6,7 @@
 //! transport is replaceable.
 
 use crate::tasks::{StartPool, ACT_DIM, OBS_DIM};
-use crate::{EnvError, TaskModel, VecEnv};
+use crate::{ActionNoise, EnvError, TaskModel, VecEnv};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -64,6 +64,9 @@ pub struct WorkerConfig {
     /// Start a fraction of the episodes from demonstrations' start draws (`None`: the
     /// task's own random starts only).
     pub starts: Option<Arc<StartPool>>,
+    /// Step-to-step correlation ρ of the action noise ε, in `[0, 1)` ([`ActionNoise`]);
+    /// 0 = white noise, the policy's own Gaussian draw at every step.
+    pub noise_correlation: f64,
 }
 
 /// The credit rule of [`WorkerConfig::backpressure`].
@@ -129,6 +132,8 @@ pub struct RolloutWorker {
     venv: VecEnv,
     obs: Vec<f32>,
     rng: ChaCha8Rng,
+    /// Correlated action noise (`None`: white, drawn inside the policy).
+    noise: Option<ActionNoise>,
     stats: WorkerStats,
     bad: RejectLog,
 }
@@ -141,7 +146,13 @@ impl RolloutWorker {
         }
         let mut venv = VecEnv::with_starts(tm, cfg.n_envs, cfg.threads, cfg.seed, cfg.starts.clone())?;
         let obs = venv.reset()?.to_vec();
+        // ρ = 0 keeps the policy's own draws (bit-exact with runs made before the option).
+        let noise = match cfg.noise_correlation {
+            0.0 => None,
+            rho => Some(ActionNoise::new(cfg.n_envs, ACT_DIM, rho)?),
+        };
         Ok(RolloutWorker {
+            noise,
             rng: ChaCha8Rng::seed_from_u64(cfg.seed ^ 0x5EED_AC70),
             cfg,
             venv,
@@ -268,9 +279,11 @@ impl RolloutWorker {
             let actions = &mut f.action[t * n * ACT_DIM..(t + 1) * n * ACT_DIM];
             let logp = &mut f.logp[t * n..(t + 1) * n];
             let t0 = Instant::now();
-            policy
-                .act(&self.obs, false, &mut self.rng, actions, logp)
-                .map_err(|e| WorkerError::Policy(e.to_string()))?;
+            match &mut self.noise {
+                None => policy.act(&self.obs, false, &mut self.rng, actions, logp),
+                Some(noise) => policy.act_with_noise(&self.obs, noise.draw(&mut self.rng), actions, logp),
+            }
+            .map_err(|e| WorkerError::Policy(e.to_string()))?;
             let t1 = Instant::now();
             self.stats.infer_s += (t1 - t0).as_secs_f64();
             let step = self.venv.step(actions)?;
@@ -281,6 +294,9 @@ impl RolloutWorker {
             f.truncated.extend_from_slice(step.truncated);
             for e in 0..n {
                 if step.terminated[e] || step.truncated[e] {
+                    if let Some(noise) = &mut self.noise {
+                        noise.restart(e);
+                    }
                     f.final_obs_index.push((t * n + e) as u32);
                     f.final_obs.extend_from_slice(&step.final_obs[e * OBS_DIM..(e + 1) * OBS_DIM]);
                 }
@@ -377,6 +393,7 @@ mod tests {
             max_fragments: Some(max),
             credit_timeout: None,
             starts: None,
+            noise_correlation: 0.0,
         };
         RolloutWorker::new(tm, cfg).unwrap()
     }
@@ -430,6 +447,53 @@ mod tests {
         let stats = w.run(&mut src, &mut sink, &stop).unwrap();
         t.join().unwrap();
         assert_eq!(stats.fragments, 1);
+    }
+
+    /// Lag-1 correlation of the noise `action − mean` between consecutive steps of one
+    /// episode in the fragments `w` makes, pooled over envs and dimensions.
+    fn noise_lag1(mut w: RolloutWorker) -> f64 {
+        let snap = snapshot(0);
+        let mut src = Queue { snaps: vec![snap.clone()], released: 0 };
+        let mut sink = Collect::default();
+        w.run(&mut src, &mut sink, &AtomicBool::new(false)).unwrap();
+        let policy = InferencePolicy::from_snapshot(&snap).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let mut noise: Vec<Vec<f64>> = Vec::new(); // [step][env × dim], over all fragments
+        for f in &sink.fragments {
+            let n = f.n_envs as usize;
+            for t in 0..f.steps as usize {
+                let obs = &f.obs[t * n * OBS_DIM..(t + 1) * n * OBS_DIM];
+                let (mut mean, mut lp) = (vec![0.0; n * ACT_DIM], vec![0.0; n]);
+                policy.act(obs, true, &mut rng, &mut mean, &mut lp).unwrap();
+                let act = &f.action[t * n * ACT_DIM..(t + 1) * n * ACT_DIM];
+                noise.push(act.iter().zip(&mean).map(|(a, m)| f64::from(a - m)).collect());
+            }
+        }
+        // Pairs (t, t+1) within an episode: 100-step episodes, so skip t = 99, 199, ...
+        let (mut sxy, mut sxx, mut syy) = (0.0, 0.0, 0.0);
+        for t in (0..noise.len() - 1).filter(|t| (t + 1) % crate::EPISODE_STEPS as usize != 0) {
+            for (x, y) in noise[t].iter().zip(&noise[t + 1]) {
+                sxy += x * y;
+                sxx += x * x;
+                syy += y * y;
+            }
+        }
+        sxy / (sxx * syy).sqrt()
+    }
+
+    #[test]
+    fn correlated_noise_carries_over_from_step_to_step_within_an_episode() {
+        let white = noise_lag1(worker(None, 4));
+        let mut w = worker(None, 4);
+        w.noise = Some(ActionNoise::new(3, ACT_DIM, 0.9).unwrap());
+        let red = noise_lag1(w);
+        assert!(white.abs() < 0.1, "white noise: lag-1 correlation {white}");
+        assert!((red - 0.9).abs() < 0.05, "ρ 0.9: lag-1 correlation {red}");
+        // A correlation of 1 or more is refused when the worker is built.
+        let tm = TaskModel::load(Task::Pusher, None).unwrap();
+        let cfg = WorkerConfig { noise_correlation: 1.0, ..worker(None, 1).cfg };
+        let err = RolloutWorker::new(tm, cfg).err().unwrap().to_string();
+        assert!(err.contains("[0, 1)"), "{err}");
     }
 
     #[test]

@@ -7,7 +7,7 @@
 //!
 //! ```text
 //! obs [n, obs] ─ normalize ─► x ─ (x·Wᵀ + b, tanh) × hidden ─ x·Wᵀ + b ─► mean [n, act]
-//! action = mean + exp(log_std) · ε,  ε ~ N(0, I)      (deterministic: action = mean)
+//! action = mean + exp(log_std) · ε,  ε ~ N(0, I) drawn or given   (deterministic: action = mean)
 //! logp   = −½ Σ ε² − Σ log_std − ½ act · ln 2π
 //! ```
 
@@ -231,6 +231,29 @@ impl InferencePolicy {
         actions: &mut [f32],
         logp: &mut [f32],
     ) -> Result<(), NetError> {
+        let noise = if deterministic { Noise::Mean } else { Noise::Sampled(rng) };
+        self.act_checked(obs, noise, actions, logp)
+    }
+
+    /// Acts like [`Self::act`] with the standard-normal draws given: `eps` is [n, act_dim],
+    /// the ε of `action = mean + std · ε`, and logp is the Gaussian's log-density of the
+    /// action (its marginal, whatever made ε). The actors pass temporally correlated ε
+    /// here (each ε still N(0, 1) on its own).
+    ///
+    /// Fails with [`NetError::Length`] if the lengths disagree; then nothing is written.
+    pub fn act_with_noise(&self, obs: &[f32], eps: &[f32], actions: &mut [f32], logp: &mut [f32]) -> Result<(), NetError> {
+        check_len("eps", eps.len(), actions.len())?;
+        self.act_checked::<dyn rand::RngCore>(obs, Noise::Given(eps), actions, logp)
+    }
+
+    /// Checks the lengths, then runs [`Self::act_rows`] (through AVX2 where the CPU has it).
+    fn act_checked<R: Rng + ?Sized>(
+        &self,
+        obs: &[f32],
+        noise: Noise<'_, R>,
+        actions: &mut [f32],
+        logp: &mut [f32],
+    ) -> Result<(), NetError> {
         let n = logp.len();
         let (od, ad) = (self.spec.obs_dim as usize, self.spec.act_dim as usize);
         check_len("obs", obs.len(), n * od)?;
@@ -239,10 +262,10 @@ impl InferencePolicy {
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: `act_avx2` only differs from `act_rows` in being compiled for AVX2, which
             // the CPU was just found to support.
-            unsafe { self.act_avx2(obs, deterministic, rng, actions, logp) };
+            unsafe { self.act_avx2(obs, noise, actions, logp) };
             return Ok(());
         }
-        self.act_rows(obs, deterministic, rng, actions, logp);
+        self.act_rows(obs, noise, actions, logp);
         Ok(())
     }
 
@@ -255,27 +278,13 @@ impl InferencePolicy {
     /// The CPU must support AVX2.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn act_avx2<R: Rng + ?Sized>(
-        &self,
-        obs: &[f32],
-        deterministic: bool,
-        rng: &mut R,
-        actions: &mut [f32],
-        logp: &mut [f32],
-    ) {
-        self.act_rows(obs, deterministic, rng, actions, logp)
+    unsafe fn act_avx2<R: Rng + ?Sized>(&self, obs: &[f32], noise: Noise<'_, R>, actions: &mut [f32], logp: &mut [f32]) {
+        self.act_rows(obs, noise, actions, logp)
     }
 
     /// The body of [`Self::act`], on buffers whose lengths it has checked.
     #[inline(always)]
-    fn act_rows<R: Rng + ?Sized>(
-        &self,
-        obs: &[f32],
-        deterministic: bool,
-        rng: &mut R,
-        actions: &mut [f32],
-        logp: &mut [f32],
-    ) {
+    fn act_rows<R: Rng + ?Sized>(&self, obs: &[f32], mut noise: Noise<'_, R>, actions: &mut [f32], logp: &mut [f32]) {
         let (od, ad) = (self.spec.obs_dim as usize, self.spec.act_dim as usize);
         let width = self
             .layers
@@ -288,10 +297,11 @@ impl InferencePolicy {
         let Some((head, hidden)) = self.layers.split_last() else {
             return;
         };
-        for ((o, a), lp) in obs
+        for (row, ((o, a), lp)) in obs
             .chunks_exact(od)
             .zip(actions.chunks_exact_mut(ad))
             .zip(logp.iter_mut())
+            .enumerate()
         {
             self.norm.normalize(o, &mut x[..od]);
             let mut input = od;
@@ -303,19 +313,29 @@ impl InferencePolicy {
                 input = out;
             }
             head.forward(&x[..input], a);
-            if deterministic {
-                *lp = self.logp_at_mean;
-            } else {
-                let mut sq = 0.0f32;
-                for (aj, &s) in a.iter_mut().zip(&self.std) {
-                    let eps: f32 = rng.sample(StandardNormal);
-                    *aj += s * eps;
-                    sq += eps * eps;
-                }
-                *lp = self.logp_at_mean - 0.5 * sq;
+            let mut sq = 0.0f32;
+            for (j, (aj, &s)) in a.iter_mut().zip(&self.std).enumerate() {
+                let eps: f32 = match &mut noise {
+                    Noise::Mean => 0.0,
+                    Noise::Sampled(rng) => rng.sample(StandardNormal),
+                    Noise::Given(e) => e[row * ad + j],
+                };
+                *aj += s * eps;
+                sq += eps * eps;
             }
+            *lp = self.logp_at_mean - 0.5 * sq;
         }
     }
+}
+
+/// Where [`InferencePolicy::act_rows`] takes its ε from.
+enum Noise<'a, R: ?Sized> {
+    /// None: the mean action (ε = 0).
+    Mean,
+    /// Fresh draws from the generator, row by row and dimension by dimension.
+    Sampled(&'a mut R),
+    /// Given, [n, act_dim].
+    Given(&'a [f32]),
 }
 
 fn check_len(what: &'static str, got: usize, expected: usize) -> Result<(), NetError> {
@@ -392,11 +412,35 @@ mod tests {
         .unwrap();
         p.act_rows(
             &obs,
-            false,
-            &mut rand::rngs::StdRng::seed_from_u64(1),
+            Noise::Sampled(&mut rand::rngs::StdRng::seed_from_u64(1)),
             &mut a2,
             &mut l2,
         );
         assert_eq!((a1, l1), (a2, l2));
+    }
+
+    #[test]
+    fn given_noise_acts_as_the_same_draws_sampled() {
+        let mut rng = rand::rngs::StdRng::seed_from_u64(4);
+        let spec = NetSpec::new(23, 7);
+        let weights = crate::random_policy_weights(&spec, &mut rng);
+        let p = InferencePolicy::from_parts(1, &spec, &weights, &ObsNormState::new(23, 10.0)).unwrap();
+        let obs: Vec<f32> = (0..4 * 23).map(|_| rng.random_range(-3.0..3.0)).collect();
+        let (mut a1, mut l1) = (vec![0.0; 28], vec![0.0; 4]);
+        p.act(&obs, false, &mut rand::rngs::StdRng::seed_from_u64(8), &mut a1, &mut l1).unwrap();
+        let mut draws = rand::rngs::StdRng::seed_from_u64(8);
+        let eps: Vec<f32> = (0..28).map(|_| draws.sample(StandardNormal)).collect();
+        let (mut a2, mut l2) = (vec![0.0; 28], vec![0.0; 4]);
+        p.act_with_noise(&obs, &eps, &mut a2, &mut l2).unwrap();
+        assert_eq!((&a1, &l1), (&a2, &l2));
+        // ε = 0 is the mean, at the mean's density.
+        let (mut mean, mut lm) = (vec![0.0; 28], vec![0.0; 4]);
+        p.act(&obs, true, &mut rng, &mut mean, &mut lm).unwrap();
+        p.act_with_noise(&obs, &[0.0; 28], &mut a2, &mut l2).unwrap();
+        assert_eq!((&mean, &lm), (&a2, &l2));
+        // A short ε is refused, and nothing is written.
+        let err = p.act_with_noise(&obs, &[0.0; 27], &mut a2, &mut l2).unwrap_err();
+        assert!(err.to_string().contains("eps"), "{err}");
+        assert_eq!(a2, mean);
     }
 }

@@ -118,6 +118,13 @@ variants=(
   # samples per PPO update (2,048: twice the updates, minibatches of 64).
   "lr6e-4|--lr 0.0006"
   "batch2k|--steps-per-update 2048"
+  # The far throws once more, at the default sigma: Thrower's joints low-pass the torques
+  # (armature 0.75 over damping 1, a time constant of 15 control steps), so white noise of
+  # sigma 1 moves a joint by 0.19 sigma (velocity sd) where noise that keeps its sign for a
+  # while moves it by 0.63 sigma (rho 0.9) or 0.76 sigma (rho 0.95): the reach of a white sigma
+  # of 3.4-4.1, which found the far corner, without the wide per-step sigma D told apart.
+  "noise0.9|--noise-correlation 0.9"
+  "noise0.95|--noise-correlation 0.95"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"

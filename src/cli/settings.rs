@@ -101,6 +101,8 @@ pub struct ActorSettings {
     pub fragment_steps: Option<usize>,
     #[arg(long, help = h("Accept fragments at most this many policy versions old; 0 = synchronous.", "max_policy_lag"))]
     pub max_policy_lag: Option<u64>,
+    #[arg(long, value_name = "RHO", help = h("Step-to-step correlation of the actors' action noise, in [0, 1): ε_t = ρ·ε_(t−1) + √(1−ρ²)·ξ_t, restarted each episode; 0 = white noise.", "noise_correlation"))]
+    pub noise_correlation: Option<f64>,
 }
 
 impl ActorSettings {
@@ -111,6 +113,7 @@ impl ActorSettings {
         set(&mut c.threads_per_actor, &self.threads_per_actor);
         set(&mut c.fragment_steps, &self.fragment_steps);
         set(&mut c.max_policy_lag, &self.max_policy_lag);
+        set(&mut c.noise_correlation, &self.noise_correlation);
     }
 }
 

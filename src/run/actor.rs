@@ -69,6 +69,7 @@ impl ActorRole {
             // Across processes a fragment can be lost (a router or learner restarting).
             credit_timeout: ctx.timeouts.learner.map(|_| CREDIT_TIMEOUT),
             starts: ctx.start_pool()?,
+            noise_correlation: cfg.noise_correlation,
         };
         let bus = Arc::new(Bus::open_as(zenoh, "actor", &placement.id)?);
         let (inbox, outbox) = actor_links(bus.clone())?;
