@@ -231,6 +231,7 @@ fn train_config_file_reruns_and_bad_configs_are_refused() {
     assert_clean_error(&["train", "--steps", "0", "--no-progress"], "steps");
     assert_clean_error(&["train", "--demo-starts", "1.5", "--no-progress"], "demo_starts must be a fraction in 0..=1, got 1.5");
     assert_clean_error(&["train", "--algo", "ppo", "--demo-starts", "0.5", "--no-progress"], "demo_starts needs demonstrations: ppo uses none");
+    assert_clean_error(&["train", "--noise-correlation", "1", "--no-progress"], "noise_correlation must be in [0, 1)");
     assert_clean_error(&["train", "--algo", "gail", "--disc-success-share", "0.5", "--no-progress"], "disc.success_share needs a task reward");
     assert_clean_error(&["train", "--disc-success-share", "1", "--no-progress"], "success_share 1 (0 <= x < 1)");
     assert_clean_error(&["train", "--disc-success-cells", "33", "--no-progress"], "success_cells 33 (0..=32)");

@@ -125,6 +125,11 @@ variants=(
   # of 3.4-4.1, which found the far corner, without the wide per-step sigma D told apart.
   "noise0.9|--noise-correlation 0.9"
   "noise0.95|--noise-correlation 0.95"
+  # Under rho 0.95 the policy narrowed at once (entropy 10 -> -14 nats by 2.5M, sigma ~0.03:
+  # coherent noise costs more return per unit of sigma, so PPO shrinks sigma until the reach is
+  # less than white noise's): the floor holds sigma at 1 for the first half, then lowers it to
+  # e^-1 by the end, so the coherent reach stays while the far throws are to be found.
+  "noise0.95-floor|--noise-correlation 0.95 --min-log-std 0 --min-log-std-release 0.5 --min-log-std-end -1"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"
