@@ -29,6 +29,8 @@ run_ssucc01() { "$bin" experiment paper --out "$out/striker-3m-success0.1" --tas
 # The defaults with D blind to the goal's columns (disc.ignore_obs = [20, 21, 22]).
 run_nog() { "$bin" experiment paper --out "$out/thrower-5m-nogoal" --tasks thrower --steps 5000000 --config results/calibrated/disc-nogoal.toml "$@"; }
 run_snog() { "$bin" experiment paper --out "$out/striker-3m-nogoal" --tasks striker --steps 3000000 --config results/calibrated/disc-nogoal.toml "$@"; }
+# Thrower with correlated action noise (rho 0.95) and a released floor on sigma (held at 1 for half).
+run_cn() { "$bin" experiment paper --out "$out/thrower-5m-noise0.95-floor" --tasks thrower --steps 5000000 --config results/calibrated/thrower-noise0.95-floor.toml "$@"; }
 part=${1:-all}
 case $part in
   1|all) run --tasks thrower --trajectories 15 --algos gail,trgail --seeds 2 ;;&
@@ -165,5 +167,21 @@ case $part in
   116|all) run_nog --trajectories 15,10 --algos trgail --seed-list 2 ;;&
   117|all) run_nog --trajectories 15,10 --algos trgail --seed-list 3 ;;&
   118|all) run_nog --trajectories 15,10 --algos trgail --seed-list 4 ;;&
+  119|all) run_cn --trajectories 15 --algos trgail --seed-list 2 ;;&
+  120|all) run_cn --trajectories 15 --algos trgail --seed-list 3 ;;&
+  121|all) run_cn --trajectories 15 --algos trgail --seed-list 4 ;;&
+  122|all) run_cn --trajectories 10 --algos trgail --seed-list 0 ;;&
+  123|all) run_cn --trajectories 10 --algos trgail --seed-list 1 ;;&
+  124|all) run_cn --trajectories 10 --algos trgail --seed-list 2 ;;&
+  125|all) run_cn --trajectories 10 --algos trgail --seed-list 3 ;;&
+  126|all) run_cn --trajectories 10 --algos trgail --seed-list 4 ;;&
+  127|all) run_cn --trajectories 15 --algos gail --seed-list 0 ;;&
+  128|all) run_cn --trajectories 15 --algos gail --seed-list 1 ;;&
+  129|all) run_cn --trajectories 5 --algos trgail --seed-list 0 ;;&
+  130|all) run_cn --trajectories 5 --algos trgail --seed-list 1 ;;&
+  131|all) run_cn --trajectories 1 --algos trgail --seed-list 0 ;;&
+  132|all) run_cn --trajectories 1 --algos trgail --seed-list 1 ;;&
+  133|all) run_cn --trajectories 15 --algos trgail --seed-list 0 ;;&
+  134|all) run_cn --trajectories 15 --algos trgail --seed-list 1 ;;&
   *) ;;
 esac
