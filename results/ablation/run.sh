@@ -130,6 +130,8 @@ variants=(
   # less than white noise's): the floor holds sigma at 1 for the first half, then lowers it to
   # e^-1 by the end, so the coherent reach stays while the far throws are to be found.
   "noise0.95-floor|--noise-correlation 0.95 --min-log-std 0 --min-log-std-release 0.5 --min-log-std-end -1"
+  # The control: the same floor with white noise.
+  "floor0-release|--min-log-std 0 --min-log-std-release 0.5 --min-log-std-end -1"
 )
 # task algo trajectories (CASES="striker trgail 10;thrower gail 15" picks some)
 IFS=';' read -r -a cases <<<"${CASES:-thrower gail 15;striker trgail 10}"
