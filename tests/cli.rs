@@ -192,12 +192,13 @@ fn train_config_file_reruns_and_bad_configs_are_refused() {
     let dir = std::env::temp_dir().join(format!("trgail-cli-cfg-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     let a = dir.join("a");
-    let args = ["train", "--task", "striker", "--steps", "512", "--actors", "1", "--envs-per-actor", "2"];
+    // Correlated action noise on: the flag reaches the run config and the actors act with it.
+    let args = ["train", "--task", "striker", "--steps", "512", "--actors", "1", "--envs-per-actor", "2", "--noise-correlation", "0.9"];
     let out = trgail(&[&args[..], &["--fragment-steps", "64", "--eval-episodes", "1", "--no-progress", "--run-dir", a.to_str().unwrap()]].concat());
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let cfg_a = a.join("config.toml");
     let text = std::fs::read_to_string(&cfg_a).unwrap();
-    assert!(text.contains("task = \"striker\"") && text.contains("[ppo]"), "{text}");
+    assert!(text.contains("task = \"striker\"") && text.contains("[ppo]") && text.contains("noise_correlation = 0.9"), "{text}");
     // Re-run from the file; a flag overrides one value, the rest is kept.
     let b = dir.join("b");
     let out = trgail(&["train", "--config", cfg_a.to_str().unwrap(), "--seed", "3", "--no-progress", "--run-dir", b.to_str().unwrap()]);
