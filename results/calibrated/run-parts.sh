@@ -30,6 +30,8 @@ run_ssucc01() { "$bin" experiment paper --out "$out/striker-3m-success0.1" --tas
 run_nog() { "$bin" experiment paper --out "$out/thrower-5m-nogoal" --tasks thrower --steps 5000000 --config results/calibrated/disc-nogoal.toml "$@"; }
 run_snog() { "$bin" experiment paper --out "$out/striker-3m-nogoal" --tasks striker --steps 3000000 --config results/calibrated/disc-nogoal.toml "$@"; }
 # Thrower with correlated action noise (rho 0.95) and a released floor on sigma (held at 1 for half).
+# Parts 119-128 ran; 129-134 were not run once the white-noise control (ablation floor0-release)
+# matched these cells with the floor alone (see the README, "Correlated action noise").
 run_cn() { "$bin" experiment paper --out "$out/thrower-5m-noise0.95-floor" --tasks thrower --steps 5000000 --config results/calibrated/thrower-noise0.95-floor.toml "$@"; }
 part=${1:-all}
 case $part in
