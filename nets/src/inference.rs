@@ -294,6 +294,7 @@ impl InferencePolicy {
             .unwrap_or(0)
             .max(od);
         let (mut x, mut h) = (vec![0.0f32; width], vec![0.0f32; width]);
+        let mut drawn = vec![0.0f32; ad];
         let Some((head, hidden)) = self.layers.split_last() else {
             return;
         };
@@ -313,15 +314,24 @@ impl InferencePolicy {
                 input = out;
             }
             head.forward(&x[..input], a);
+            // This row's ε, chosen once per row (the mean action needs none).
+            let eps: &[f32] = match &mut noise {
+                Noise::Mean => {
+                    *lp = self.logp_at_mean;
+                    continue;
+                }
+                Noise::Sampled(rng) => {
+                    for e in &mut drawn[..ad] {
+                        *e = rng.sample(StandardNormal);
+                    }
+                    &drawn[..ad]
+                }
+                Noise::Given(e) => &e[row * ad..(row + 1) * ad],
+            };
             let mut sq = 0.0f32;
-            for (j, (aj, &s)) in a.iter_mut().zip(&self.std).enumerate() {
-                let eps: f32 = match &mut noise {
-                    Noise::Mean => 0.0,
-                    Noise::Sampled(rng) => rng.sample(StandardNormal),
-                    Noise::Given(e) => e[row * ad + j],
-                };
-                *aj += s * eps;
-                sq += eps * eps;
+            for ((aj, &s), &e) in a.iter_mut().zip(&self.std).zip(eps) {
+                *aj += s * e;
+                sq += e * e;
             }
             *lp = self.logp_at_mean - 0.5 * sq;
         }
