@@ -33,6 +33,9 @@ run_snog() { "$bin" experiment paper --out "$out/striker-3m-nogoal" --tasks stri
 # Parts 119-128 ran; 129-134 were not run once the white-noise control (ablation floor0-release)
 # matched these cells with the floor alone (see the README, "Correlated action noise").
 run_cn() { "$bin" experiment paper --out "$out/thrower-5m-noise0.95-floor" --tasks thrower --steps 5000000 --config results/calibrated/thrower-noise0.95-floor.toml "$@"; }
+# Thrower with white action noise and the same released floor on sigma (the control of run_cn,
+# ablation floor0-release, which gave seeds 0-1 of the 15 and 10 trajectory cells): the other seeds.
+run_fl() { "$bin" experiment paper --out "$out/thrower-5m-floor-release" --tasks thrower --steps 5000000 --config results/calibrated/thrower-floor-release.toml "$@"; }
 part=${1:-all}
 case $part in
   1|all) run --tasks thrower --trajectories 15 --algos gail,trgail --seeds 2 ;;&
@@ -185,5 +188,17 @@ case $part in
   132|all) run_cn --trajectories 1 --algos trgail --seed-list 1 ;;&
   133|all) run_cn --trajectories 15 --algos trgail --seed-list 0 ;;&
   134|all) run_cn --trajectories 15 --algos trgail --seed-list 1 ;;&
+  135|all) run_fl --trajectories 15 --algos trgail --seed-list 2 ;;&
+  136|all) run_fl --trajectories 15 --algos trgail --seed-list 3 ;;&
+  137|all) run_fl --trajectories 15 --algos trgail --seed-list 4 ;;&
+  138|all) run_fl --trajectories 10 --algos trgail --seed-list 2 ;;&
+  139|all) run_fl --trajectories 10 --algos trgail --seed-list 3 ;;&
+  140|all) run_fl --trajectories 10 --algos trgail --seed-list 4 ;;&
+  141|all) run_fl --trajectories 5 --algos trgail --seed-list 0 ;;&
+  142|all) run_fl --trajectories 5 --algos trgail --seed-list 1 ;;&
+  143|all) run_fl --trajectories 1 --algos trgail --seed-list 0 ;;&
+  144|all) run_fl --trajectories 1 --algos trgail --seed-list 1 ;;&
+  145|all) run_fl --trajectories 15 --algos gail --seed-list 2 ;;&
+  146|all) run_fl --trajectories 15 --algos gail --seed-list 3 ;;&
   *) ;;
 esac
