@@ -35,6 +35,8 @@ run_snog() { "$bin" experiment paper --out "$out/striker-3m-nogoal" --tasks stri
 run_cn() { "$bin" experiment paper --out "$out/thrower-5m-noise0.95-floor" --tasks thrower --steps 5000000 --config results/calibrated/thrower-noise0.95-floor.toml "$@"; }
 # Thrower with white action noise and the same released floor on sigma (the control of run_cn,
 # ablation floor0-release, which gave seeds 0-1 of the 15 and 10 trajectory cells): the other seeds.
+# Parts 135-146 all ran (2026-12-25); 143-144 were cut off once by a machine restart
+# and run again from the start (an unfinished cell does not resume mid-run).
 run_fl() { "$bin" experiment paper --out "$out/thrower-5m-floor-release" --tasks thrower --steps 5000000 --config results/calibrated/thrower-floor-release.toml "$@"; }
 part=${1:-all}
 case $part in
