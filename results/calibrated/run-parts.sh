@@ -37,6 +37,7 @@ run_cn() { "$bin" experiment paper --out "$out/thrower-5m-noise0.95-floor" --tas
 # ablation floor0-release, which gave seeds 0-1 of the 15 and 10 trajectory cells): the other seeds.
 # Parts 135-146 all ran (2026-12-25); 143-144 were cut off once by a machine restart
 # and run again from the start (an unfinished cell does not resume mid-run).
+# Parts 147-150 (GAIL's fifth seed, a third seed for 5 and 1 trajectories, a fourth for 5) followed.
 run_fl() { "$bin" experiment paper --out "$out/thrower-5m-floor-release" --tasks thrower --steps 5000000 --config results/calibrated/thrower-floor-release.toml "$@"; }
 part=${1:-all}
 case $part in
@@ -202,5 +203,9 @@ case $part in
   144|all) run_fl --trajectories 1 --algos trgail --seed-list 1 ;;&
   145|all) run_fl --trajectories 15 --algos gail --seed-list 2 ;;&
   146|all) run_fl --trajectories 15 --algos gail --seed-list 3 ;;&
+  147|all) run_fl --trajectories 15 --algos gail --seed-list 4 ;;&
+  148|all) run_fl --trajectories 5 --algos trgail --seed-list 2 ;;&
+  149|all) run_fl --trajectories 5 --algos trgail --seed-list 3 ;;&
+  150|all) run_fl --trajectories 1 --algos trgail --seed-list 2 ;;&
   *) ;;
 esac
