@@ -37,7 +37,7 @@ run_cn() { "$bin" experiment paper --out "$out/thrower-5m-noise0.95-floor" --tas
 # ablation floor0-release, which gave seeds 0-1 of the 15 and 10 trajectory cells): the other seeds.
 # Parts 135-146 all ran (2026-12-25); 143-144 were cut off once by a machine restart
 # and run again from the start (an unfinished cell does not resume mid-run).
-# Parts 147-150 (GAIL's fifth seed, a third seed for 5 and 1 trajectories, a fourth for 5) followed.
+# Parts 147-153 (GAIL's fifth seed, seeds 2-4 for 5 and 1 trajectories) followed: TRGAIL's whole row.
 run_fl() { "$bin" experiment paper --out "$out/thrower-5m-floor-release" --tasks thrower --steps 5000000 --config results/calibrated/thrower-floor-release.toml "$@"; }
 part=${1:-all}
 case $part in
@@ -207,5 +207,8 @@ case $part in
   148|all) run_fl --trajectories 5 --algos trgail --seed-list 2 ;;&
   149|all) run_fl --trajectories 5 --algos trgail --seed-list 3 ;;&
   150|all) run_fl --trajectories 1 --algos trgail --seed-list 2 ;;&
+  151|all) run_fl --trajectories 5 --algos trgail --seed-list 4 ;;&
+  152|all) run_fl --trajectories 1 --algos trgail --seed-list 3 ;;&
+  153|all) run_fl --trajectories 1 --algos trgail --seed-list 4 ;;&
   *) ;;
 esac
