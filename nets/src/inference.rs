@@ -321,10 +321,10 @@ impl InferencePolicy {
                     continue;
                 }
                 Noise::Sampled(rng) => {
-                    for e in &mut drawn[..ad] {
+                    for e in &mut drawn {
                         *e = rng.sample(StandardNormal);
                     }
-                    &drawn[..ad]
+                    &drawn
                 }
                 Noise::Given(e) => &e[row * ad..(row + 1) * ad],
             };
