@@ -64,6 +64,10 @@ pub struct PpoConfig {
     /// The floor's value at the end of the run when `min_log_std_release` is set (default −5,
     /// the lowest log σ allowed: no floor left).
     pub min_log_std_end: f64,
+    /// Pin log σ to the released floor: once the floor starts to fall, it is a ceiling too, so
+    /// the policy's noise follows the schedule down to `min_log_std_end` instead of staying
+    /// where PPO holds it (see [`Self::log_std_bounds_at`]). Needs `min_log_std_release`.
+    pub pin_log_std: bool,
 }
 
 impl Default for PpoConfig {
@@ -92,6 +96,7 @@ impl Default for PpoConfig {
             min_log_std: None,
             min_log_std_release: None,
             min_log_std_end: -5.0,
+            pin_log_std: false,
         }
     }
 }
@@ -130,6 +135,15 @@ impl PpoConfig {
         }
         let fall = (p - release) / (1.0 - release);
         Some(floor + (self.min_log_std_end - floor) * fall)
+    }
+
+    /// The bounds on log σ when `progress` (0..=1, clamped) of the run is done: the floor of
+    /// [`Self::min_log_std_at`], and with `pin_log_std` a ceiling at the same value once the
+    /// floor has started to fall (before that, none).
+    pub fn log_std_bounds_at(&self, progress: f64) -> (Option<f64>, Option<f64>) {
+        let floor = self.min_log_std_at(progress);
+        let falling = self.min_log_std_release.is_some_and(|r| clamp_progress(progress) > r);
+        (floor, floor.filter(|_| self.pin_log_std && falling))
     }
 
     /// The network architecture for these dimensions (tanh, `hidden`).
@@ -200,6 +214,9 @@ impl PpoConfig {
         if !(-5.0..=2.0).contains(&self.min_log_std_end) {
             return bad("min_log_std_end", "must be in [-5, 2]");
         }
+        if self.pin_log_std && self.min_log_std_release.is_none() {
+            return bad("pin_log_std", "needs min_log_std and min_log_std_release (σ is pinned to the falling floor)");
+        }
         Ok(())
     }
 }
@@ -255,7 +272,22 @@ mod tests {
         let no_floor = PpoConfig { min_log_std_release: Some(0.5), ..PpoConfig::default() };
         assert_eq!(field(no_floor), "min_log_std_release");
         assert_eq!(field(PpoConfig { min_log_std_release: Some(1.0), ..held.clone() }), "min_log_std_release");
-        assert_eq!(field(PpoConfig { min_log_std_end: -6.0, ..held }), "min_log_std_end");
+        assert_eq!(field(PpoConfig { min_log_std_end: -6.0, ..held.clone() }), "min_log_std_end");
+        assert_eq!(field(PpoConfig { pin_log_std: true, ..held }), "pin_log_std");
+    }
+
+    #[test]
+    fn a_pinned_floor_is_also_a_ceiling_once_it_falls() {
+        let released = PpoConfig { min_log_std: Some(0.0), min_log_std_release: Some(0.5), min_log_std_end: -1.0, ..PpoConfig::default() };
+        assert_eq!(released.log_std_bounds_at(0.9), (released.min_log_std_at(0.9), None));
+        let pinned = PpoConfig { pin_log_std: true, ..released };
+        pinned.validate().unwrap();
+        assert_eq!(pinned.log_std_bounds_at(0.2), (Some(0.0), None));
+        assert_eq!(pinned.log_std_bounds_at(0.5), (Some(0.0), None));
+        let (lo, hi) = pinned.log_std_bounds_at(0.75);
+        assert!((lo.unwrap() - -0.5).abs() < 1e-12);
+        assert_eq!(lo, hi);
+        assert_eq!(pinned.log_std_bounds_at(1.0), (Some(-1.0), Some(-1.0)));
     }
 
     #[test]

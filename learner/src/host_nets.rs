@@ -205,11 +205,17 @@ impl HostNets {
         adam.value(self.log_std)
     }
 
-    /// Raises every entry of the policy's log σ below `floor` to it, in the optimizer's host
-    /// copy (PPO's `min_log_std`).
-    pub fn raise_log_std(&self, adam: &mut Adam, floor: f32) {
+    /// Holds every entry of the policy's log σ within `floor..=ceiling` (either optional), in
+    /// the optimizer's host copy (PPO's `min_log_std` and `pin_log_std`); the ceiling wins
+    /// where they cross.
+    pub fn bound_log_std(&self, adam: &mut Adam, floor: Option<f32>, ceiling: Option<f32>) {
         for s in adam.value_mut(self.log_std) {
-            *s = s.max(floor);
+            if let Some(f) = floor {
+                *s = s.max(f);
+            }
+            if let Some(c) = ceiling {
+                *s = s.min(c);
+            }
         }
     }
 

@@ -35,6 +35,9 @@ use crate::host_nets::{HostNets, Targets};
 use crate::loss::{normalize_advantages, LossCoefs};
 use crate::reward_scale::RewardScaler;
 
+/// An update's floor and ceiling on log σ, if any (see [`PpoConfig::log_std_bounds_at`]).
+type LogStdBounds = (Option<f64>, Option<f64>);
+
 /// What one update did; losses and diagnostics are means over its minibatches.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct UpdateMetrics {
@@ -266,8 +269,8 @@ impl Ppo {
         let batch = prep.build(fragments, rewards, n, &mut scaler)?;
         let (prep_s, prep_cpu_s) = clock.lap();
         let lr = self.cfg.learning_rate_at(progress);
-        let floor = self.cfg.min_log_std_at(progress);
-        let mut metrics = self.optimize(&batch, lr, floor)?;
+        let bounds = self.cfg.log_std_bounds_at(progress);
+        let mut metrics = self.optimize(&batch, lr, bounds)?;
         metrics.times.prep_s = prep_s;
         metrics.cpu_times.prep_s = prep_cpu_s;
         metrics.explained_variance = batch.explained_variance;
@@ -279,10 +282,10 @@ impl Ppo {
     }
 
     /// Step 5: the epochs of minibatch updates, on the optimizer's host copy of the weights,
-    /// which reaches the variables once at the end (also when a step was refused); `floor`
-    /// is this update's floor on log σ, if any.
-    fn optimize(&mut self, b: &Batch, lr: f64, floor: Option<f64>) -> Result<UpdateMetrics, LearnerError> {
-        let totals = self.epochs(b, lr, floor);
+    /// which reaches the variables once at the end (also when a step was refused); `bounds`
+    /// are this update's floor and ceiling on log σ, if any.
+    fn optimize(&mut self, b: &Batch, lr: f64, bounds: LogStdBounds) -> Result<UpdateMetrics, LearnerError> {
+        let totals = self.epochs(b, lr, bounds);
         self.adam.write_vars()?;
         let EpochTotals { sums, steps, epochs, times, cpu_times, .. } = totals?;
         let mean = |s: f64| s / steps.max(1) as f64;
@@ -305,7 +308,7 @@ impl Ppo {
     }
 
     /// The epochs' minibatch steps (see [`Self::optimize`]).
-    fn epochs(&mut self, b: &Batch, lr: f64, floor: Option<f64>) -> Result<EpochTotals, LearnerError> {
+    fn epochs(&mut self, b: &Batch, lr: f64, bounds: LogStdBounds) -> Result<EpochTotals, LearnerError> {
         let nets = &mut self.nets;
         let n = b.advantages.len();
         let coefs = LossCoefs::from(&self.cfg);
@@ -358,9 +361,8 @@ impl Ppo {
                     }
                     other => other?,
                 };
-                if let Some(floor) = floor {
-                    nets.raise_log_std(&mut self.adam, floor as f32);
-                }
+                let (floor, ceiling) = bounds;
+                nets.bound_log_std(&mut self.adam, floor.map(|f| f as f32), ceiling.map(|c| c as f32));
                 tot.add(&mut t, |p| &mut p.optimizer_s);
                 for (s, x) in tot.sums.iter_mut().zip([
                     parts.pg,

@@ -106,7 +106,8 @@ fn ppo_learns_to_match_the_target() {
 
 /// `min_log_std` holds the policy's σ at its floor while the reward (concave in the action)
 /// pays it to narrow: without the floor the same run ends below it, and with the floor
-/// released halfway (`min_log_std_release`) it ends below the floor again.
+/// released halfway (`min_log_std_release`) it ends below the floor again; pinned to the
+/// released floor (`pin_log_std`) it ends on the floor's schedule.
 #[test]
 fn the_log_std_floor_holds_while_the_policy_narrows() {
     const FLOOR: f32 = -0.1;
@@ -124,12 +125,18 @@ fn the_log_std_floor_holds_while_the_policy_narrows() {
     };
     let held = PpoConfig { min_log_std: Some(f64::from(FLOOR)), ..PpoConfig::default() };
     let released = PpoConfig { min_log_std_release: Some(0.5), ..held.clone() };
+    // Pinned, the released floor falling to −3 is a ceiling too: σ ends on the schedule's value
+    // at the last update (progress 0.95), far below where the free policy narrows to.
+    let pinned = PpoConfig { min_log_std_end: -3.0, pin_log_std: true, ..released.clone() };
+    let on_schedule = pinned.min_log_std_at(0.95).unwrap() as f32;
     let (free, floored) = (final_log_std(PpoConfig::default()), final_log_std(held));
-    let after_release = final_log_std(released);
-    eprintln!("log σ after 20 updates: {free:?} free, {floored:?} with the floor {FLOOR}, {after_release:?} with it released at update 10");
+    let (after_release, after_pin) = (final_log_std(released), final_log_std(pinned));
+    eprintln!("log σ after 20 updates: {free:?} free, {floored:?} with the floor {FLOOR}, {after_release:?} with it released at update 10, {after_pin:?} pinned to it (schedule {on_schedule})");
     assert!(free.iter().all(|&s| s < FLOOR), "{free:?}");
     assert!(floored.iter().all(|&s| s == FLOOR), "{floored:?}");
     assert!(after_release.iter().all(|&s| s < FLOOR), "{after_release:?}");
+    assert!(free.iter().all(|&s| s > on_schedule + 0.5), "the free policy {free:?} must narrow less than the schedule");
+    assert!(after_pin.iter().all(|&s| s == on_schedule), "{after_pin:?} vs {on_schedule}");
     let bad = PpoConfig { min_log_std: Some(0.5), ..PpoConfig::default() };
     let err = Ppo::new(bad.clone(), bad.net_spec(2, 2)).unwrap_err().to_string();
     assert!(err.contains("min_log_std"), "{err}");

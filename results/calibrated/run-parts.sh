@@ -7,38 +7,43 @@ cd "$(dirname "$0")/../.."
 bin=${TRGAIL:-target/release/trgail}
 out=results/calibrated
 run() { "$bin" experiment paper --out "$out" --steps 3000000 "$@"; }
+# One grid of its own: grid DIR TASK STEPS [flags..] runs into $out/DIR.
+grid() { local dir=$1 task=$2 steps=$3; shift 3; "$bin" experiment paper --out "$out/$dir" --tasks "$task" --steps "$steps" "$@"; }
 # Thrower at 5M steps (the budget the issue allows it; its 3M curves were still rising).
-run_5m() { "$bin" experiment paper --out "$out/thrower-5m" --tasks thrower --steps 5000000 "$@"; }
+run_5m() { grid thrower-5m thrower 5000000 "$@"; }
 # Thrower GAIL at 20M steps: its 5M curves were still rising (the paper authors' code runs to 50M).
-run_20m() { "$bin" experiment paper --out "$out/thrower-20m" --tasks thrower --steps 20000000 "$@"; }
+run_20m() { grid thrower-20m thrower 20000000 "$@"; }
 # Thrower at 5M with its policy starting at sigma 4.5 (log sigma 1.5; the default start is sigma 1).
-run_s45() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5.toml "$@"; }
-run_s45f() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise-floor" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5-enoise-floor.toml "$@"; }
+run_s45() { grid thrower-5m-sigma4.5 thrower 5000000 --config results/calibrated/thrower-sigma4.5.toml "$@"; }
+run_s45f() { grid thrower-5m-sigma4.5-enoise-floor thrower 5000000 --config results/calibrated/thrower-sigma4.5-enoise-floor.toml "$@"; }
 # Thrower at 5M with the defaults again, the best policy now chosen on selection episodes of its own.
-run_sel() { "$bin" experiment paper --out "$out/thrower-5m-selected" --tasks thrower --steps 5000000 "$@"; }
-run_s45r() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise-floor-release" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5-enoise-floor-release.toml "$@"; }
-run_s45n() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5-enoise.toml "$@"; }
-run_s45fs() { "$bin" experiment paper --out "$out/thrower-5m-sigma4.5-enoise-floor-success" --tasks thrower --steps 5000000 --config results/calibrated/thrower-sigma4.5-enoise-floor-success.toml "$@"; }
-run_succ() { "$bin" experiment paper --out "$out/thrower-5m-success" --tasks thrower --steps 5000000 --config results/calibrated/thrower-success.toml "$@"; }
-run_succ01() { "$bin" experiment paper --out "$out/thrower-5m-success0.1" --tasks thrower --steps 5000000 --config results/calibrated/thrower-success0.1.toml "$@"; }
+run_sel() { grid thrower-5m-selected thrower 5000000 "$@"; }
+run_s45r() { grid thrower-5m-sigma4.5-enoise-floor-release thrower 5000000 --config results/calibrated/thrower-sigma4.5-enoise-floor-release.toml "$@"; }
+run_s45n() { grid thrower-5m-sigma4.5-enoise thrower 5000000 --config results/calibrated/thrower-sigma4.5-enoise.toml "$@"; }
+run_s45fs() { grid thrower-5m-sigma4.5-enoise-floor-success thrower 5000000 --config results/calibrated/thrower-sigma4.5-enoise-floor-success.toml "$@"; }
+run_succ() { grid thrower-5m-success thrower 5000000 --config results/calibrated/thrower-success.toml "$@"; }
+run_succ01() { grid thrower-5m-success0.1 thrower 5000000 --config results/calibrated/thrower-success0.1.toml "$@"; }
 # success_share 0.3 scaled by the successes' coverage of the goal square (3 x 3 cells).
-run_cov() { "$bin" experiment paper --out "$out/thrower-5m-success0.3-cells3" --tasks thrower --steps 5000000 --config results/calibrated/thrower-success0.3-cells3.toml "$@"; }
+run_cov() { grid thrower-5m-success0.3-cells3 thrower 5000000 --config results/calibrated/thrower-success0.3-cells3.toml "$@"; }
 # Striker at its 3M budget with the agent's successes on D's expert side.
-run_scov() { "$bin" experiment paper --out "$out/striker-3m-success0.3-cells3" --tasks striker --steps 3000000 --config results/calibrated/striker-success0.3-cells3.toml "$@"; }
-run_ssucc01() { "$bin" experiment paper --out "$out/striker-3m-success0.1" --tasks striker --steps 3000000 --config results/calibrated/striker-success0.1.toml "$@"; }
+run_scov() { grid striker-3m-success0.3-cells3 striker 3000000 --config results/calibrated/striker-success0.3-cells3.toml "$@"; }
+run_ssucc01() { grid striker-3m-success0.1 striker 3000000 --config results/calibrated/striker-success0.1.toml "$@"; }
 # The defaults with D blind to the goal's columns (disc.ignore_obs = [20, 21, 22]).
-run_nog() { "$bin" experiment paper --out "$out/thrower-5m-nogoal" --tasks thrower --steps 5000000 --config results/calibrated/disc-nogoal.toml "$@"; }
-run_snog() { "$bin" experiment paper --out "$out/striker-3m-nogoal" --tasks striker --steps 3000000 --config results/calibrated/disc-nogoal.toml "$@"; }
+run_nog() { grid thrower-5m-nogoal thrower 5000000 --config results/calibrated/disc-nogoal.toml "$@"; }
+run_snog() { grid striker-3m-nogoal striker 3000000 --config results/calibrated/disc-nogoal.toml "$@"; }
 # Thrower with correlated action noise (rho 0.95) and a released floor on sigma (held at 1 for half).
 # Parts 119-128 ran; 129-134 were not run once the white-noise control (ablation floor0-release)
 # matched these cells with the floor alone (see the README, "Correlated action noise").
-run_cn() { "$bin" experiment paper --out "$out/thrower-5m-noise0.95-floor" --tasks thrower --steps 5000000 --config results/calibrated/thrower-noise0.95-floor.toml "$@"; }
+run_cn() { grid thrower-5m-noise0.95-floor thrower 5000000 --config results/calibrated/thrower-noise0.95-floor.toml "$@"; }
 # Thrower with white action noise and the same released floor on sigma (the control of run_cn,
 # ablation floor0-release, which gave seeds 0-1 of the 15 and 10 trajectory cells): the other seeds.
 # Parts 135-146 all ran (2026-12-25); 143-144 were cut off once by a machine restart
 # and run again from the start (an unfinished cell does not resume mid-run).
 # Parts 147-153 (GAIL's fifth seed, seeds 2-4 for 5 and 1 trajectories) followed: TRGAIL's whole row.
-run_fl() { "$bin" experiment paper --out "$out/thrower-5m-floor-release" --tasks thrower --steps 5000000 --config results/calibrated/thrower-floor-release.toml "$@"; }
+run_fl() { grid thrower-5m-floor-release thrower 5000000 --config results/calibrated/thrower-floor-release.toml "$@"; }
+# Thrower with the released floor pinned (pin_log_std): sigma follows the floor down from 1 to
+# 0.37 over the second half instead of staying at 1.1-1.3 where PPO held it in run_fl's runs.
+run_pin() { grid thrower-5m-floor-pinned thrower 5000000 --config results/calibrated/thrower-floor-pinned.toml "$@"; }
 part=${1:-all}
 case $part in
   1|all) run --tasks thrower --trajectories 15 --algos gail,trgail --seeds 2 ;;&
@@ -210,5 +215,9 @@ case $part in
   151|all) run_fl --trajectories 5 --algos trgail --seed-list 4 ;;&
   152|all) run_fl --trajectories 1 --algos trgail --seed-list 3 ;;&
   153|all) run_fl --trajectories 1 --algos trgail --seed-list 4 ;;&
+  154|all) run_pin --trajectories 15 --algos trgail --seed-list 0 ;;&
+  155|all) run_pin --trajectories 10 --algos trgail --seed-list 0 ;;&
+  156|all) run_pin --trajectories 15 --algos trgail --seed-list 1 ;;&
+  157|all) run_pin --trajectories 10 --algos trgail --seed-list 1 ;;&
   *) ;;
 esac

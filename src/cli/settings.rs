@@ -181,6 +181,8 @@ pub struct AlgoArgs {
     pub min_log_std_release: Option<f64>,
     #[arg(long, allow_hyphen_values = true, value_name = "LOG_STD", help = h("The σ floor's value at the end of the run when it is released.", "ppo.min_log_std_end"))]
     pub min_log_std_end: Option<f64>,
+    #[arg(long, value_name = "BOOL", help = h("Pin log σ to the released floor: once it falls it is a ceiling too, so σ follows it down (true/false).", "ppo.pin_log_std"))]
+    pub pin_log_std: Option<bool>,
 }
 
 impl AlgoArgs {
@@ -204,6 +206,7 @@ impl AlgoArgs {
         set(&mut c.ppo.min_log_std, &self.min_log_std.map(Some));
         set(&mut c.ppo.min_log_std_release, &self.min_log_std_release.map(Some));
         set(&mut c.ppo.min_log_std_end, &self.min_log_std_end);
+        set(&mut c.ppo.pin_log_std, &self.pin_log_std);
     }
 }
 
