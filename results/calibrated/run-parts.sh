@@ -44,7 +44,8 @@ run_fl() { grid thrower-5m-floor-release thrower 5000000 --config results/calibr
 # Thrower with the released floor pinned (pin_log_std): sigma follows the floor down from 1 to
 # 0.37 over the second half instead of staying at 1.1-1.3 where PPO held it in run_fl's runs.
 run_pin() { grid thrower-5m-floor-pinned thrower 5000000 --config results/calibrated/thrower-floor-pinned.toml "$@"; }
-# Thrower GAIL with the released floor and demonstrations without the expert's misses.
+# Thrower GAIL with the released floor and demonstrations without the expert's misses (parts
+# 158-159; seeds 2-4 not run: both seeds stayed under the sampled demos' at 4M steps).
 run_fls() { grid thrower-5m-floor-release-successes thrower 5000000 --config results/calibrated/thrower-floor-release-successes.toml "$@"; }
 part=${1:-all}
 case $part in
@@ -223,8 +224,9 @@ case $part in
   157|all) run_pin --trajectories 10 --algos trgail --seed-list 1 ;;&
   158|all) run_fls --trajectories 15 --algos gail --seed-list 0 ;;&
   159|all) run_fls --trajectories 15 --algos gail --seed-list 1 ;;&
-  160|all) run_fls --trajectories 15 --algos gail --seed-list 2 ;;&
-  161|all) run_fls --trajectories 15 --algos gail --seed-list 3 ;;&
-  162|all) run_fls --trajectories 15 --algos gail --seed-list 4 ;;&
+  160|all) run_fl --trajectories 15 --algos trgail:paper-weighting --seed-list 0 ;;&
+  161|all) run_fl --trajectories 15 --algos trgail:paper-weighting --seed-list 1 ;;&
+  162|all) run_fl --trajectories 10 --algos trgail:paper-weighting --seed-list 0 ;;&
+  163|all) run_fl --trajectories 10 --algos trgail:paper-weighting --seed-list 1 ;;&
   *) ;;
 esac
