@@ -228,5 +228,9 @@ case $part in
   161|all) run_fl --trajectories 15 --algos trgail:paper-weighting --seed-list 1 ;;&
   162|all) run_fl --trajectories 10 --algos trgail:paper-weighting --seed-list 0 ;;&
   163|all) run_fl --trajectories 10 --algos trgail:paper-weighting --seed-list 1 ;;&
+  164|all) run_fl --trajectories 5 --algos trgail:paper-weighting --seed-list 0 ;;&
+  165|all) run_fl --trajectories 5 --algos trgail:paper-weighting --seed-list 1 ;;&
+  166|all) run_fl --trajectories 1 --algos trgail:paper-weighting --seed-list 0 ;;&
+  167|all) run_fl --trajectories 1 --algos trgail:paper-weighting --seed-list 1 ;;&
   *) ;;
 esac
