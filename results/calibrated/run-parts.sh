@@ -46,6 +46,8 @@ run_fl() { grid thrower-5m-floor-release thrower 5000000 --config results/calibr
 run_pin() { grid thrower-5m-floor-pinned thrower 5000000 --config results/calibrated/thrower-floor-pinned.toml "$@"; }
 # Thrower GAIL with the released floor and demonstrations without the expert's misses (parts
 # 158-159; seeds 2-4 not run: both seeds stayed under the sampled demos' at 4M steps).
+# Thrower GAIL with the released floor and a constant learning rate.
+run_flc() { grid thrower-5m-floor-release-constlr thrower 5000000 --config results/calibrated/thrower-floor-release-constlr.toml "$@"; }
 run_fls() { grid thrower-5m-floor-release-successes thrower 5000000 --config results/calibrated/thrower-floor-release-successes.toml "$@"; }
 part=${1:-all}
 case $part in
@@ -232,5 +234,7 @@ case $part in
   165|all) run_fl --trajectories 5 --algos trgail:paper-weighting --seed-list 1 ;;&
   166|all) run_fl --trajectories 1 --algos trgail:paper-weighting --seed-list 0 ;;&
   167|all) run_fl --trajectories 1 --algos trgail:paper-weighting --seed-list 1 ;;&
+  168|all) run_flc --trajectories 15 --algos gail --seed-list 0 ;;&
+  169|all) run_flc --trajectories 15 --algos gail --seed-list 1 ;;&
   *) ;;
 esac
