@@ -236,5 +236,11 @@ case $part in
   167|all) run_fl --trajectories 1 --algos trgail:paper-weighting --seed-list 1 ;;&
   168|all) run_flc --trajectories 15 --algos gail --seed-list 0 ;;&
   169|all) run_flc --trajectories 15 --algos gail --seed-list 1 ;;&
+  170|all) run_flc --trajectories 15 --algos gail --seed-list 2 ;;&
+  171|all) run_fls --trajectories 15 --algos gail --seed-list 2 ;;&
+  172|all) run_flc --trajectories 15 --algos gail --seed-list 3 ;;&
+  173|all) run_fls --trajectories 15 --algos gail --seed-list 3 ;;&
+  174|all) run_flc --trajectories 15 --algos gail --seed-list 4 ;;&
+  175|all) run_fls --trajectories 15 --algos gail --seed-list 4 ;;&
   *) ;;
 esac
