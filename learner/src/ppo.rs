@@ -318,6 +318,7 @@ impl Ppo {
         rng.set_stream(self.version);
         let mut tot = EpochTotals::default();
         let ad = self.spec.act_dim as usize;
+        let (floor, ceiling) = (bounds.0.map(|f| f as f32), bounds.1.map(|c| c as f32));
         // Each epoch's laps start where the last one's ended (its CPU clock read once).
         let mut t = Lap::start();
         for epoch in 0..self.cfg.update_epochs {
@@ -361,8 +362,7 @@ impl Ppo {
                     }
                     other => other?,
                 };
-                let (floor, ceiling) = bounds;
-                nets.bound_log_std(&mut self.adam, floor.map(|f| f as f32), ceiling.map(|c| c as f32));
+                nets.bound_log_std(&mut self.adam, floor, ceiling);
                 tot.add(&mut t, |p| &mut p.optimizer_s);
                 for (s, x) in tot.sums.iter_mut().zip([
                     parts.pg,

@@ -44,10 +44,10 @@ run_fl() { grid thrower-5m-floor-release thrower 5000000 --config results/calibr
 # Thrower with the released floor pinned (pin_log_std): sigma follows the floor down from 1 to
 # 0.37 over the second half instead of staying at 1.1-1.3 where PPO held it in run_fl's runs.
 run_pin() { grid thrower-5m-floor-pinned thrower 5000000 --config results/calibrated/thrower-floor-pinned.toml "$@"; }
-# Thrower GAIL with the released floor and demonstrations without the expert's misses (parts
-# 158-159; seeds 2-4 not run: both seeds stayed under the sampled demos' at 4M steps).
-# Thrower GAIL with the released floor and a constant learning rate.
+# Thrower GAIL with the released floor and a constant learning rate (parts 168-170, 172, 174).
 run_flc() { grid thrower-5m-floor-release-constlr thrower 5000000 --config results/calibrated/thrower-floor-release-constlr.toml "$@"; }
+# Thrower GAIL with the released floor and demonstrations without the expert's misses (parts
+# 158-159, 171, 173, 175).
 run_fls() { grid thrower-5m-floor-release-successes thrower 5000000 --config results/calibrated/thrower-floor-release-successes.toml "$@"; }
 part=${1:-all}
 case $part in
