@@ -73,7 +73,7 @@ fn a_run_over_mutual_tls_trains_and_only_the_learner_may_publish_a_policy() {
     let dir = common::temp_dir("secure-acl");
     let certs = certs(&dir, "certs");
     let tls = vec!["--tls".to_string(), certs.display().to_string()];
-    let mut run = Run::with_scheme(&dir, "secure", "tls", tls);
+    let mut run = Run::with_scheme(&dir, "secure", "quic", tls);
     start_every_role(&mut run, &["--acl", &acl()]);
     let bound = Duration::from_secs(60);
     let s = run.wait(bound, "updates over mutual TLS", |r| r.version() >= 5 && r.disc_version() > 0);
@@ -153,15 +153,16 @@ fn refused(args: &[String], what: &str) {
     eprintln!("{what}: refused after {secs:.1} s: {}", err.lines().last().unwrap_or_default());
 }
 
-/// A TLS router refuses a client with no certificate, one whose certificate another CA
-/// signed, and plain TCP; the CLI refuses a tls/ endpoint without certificates; the same
-/// client with the run's certificates gets in.
+/// A TLS router (quic/) refuses a client with no certificate, one whose certificate another
+/// CA signed, and plain TCP on its port; the CLI refuses a quic/ endpoint without
+/// certificates, and a tls/ endpoint (zenoh's unsound TLS-over-TCP link) with them, naming
+/// the fix; the same client with the run's certificates gets in.
 #[test]
 fn clients_without_the_runs_certificates_are_refused() {
     let dir = common::temp_dir("secure-refused");
     let ours = certs(&dir, "ours");
     let foreign = certs(&dir, "foreign");
-    let mut run = Run::with_scheme(&dir, "refused", "tls", vec!["--tls".into(), ours.display().to_string()]);
+    let mut run = Run::with_scheme(&dir, "refused", "quic", vec!["--tls".into(), ours.display().to_string()]);
     run.router();
     std::thread::sleep(Duration::from_millis(500));
     let router = run.router.clone();
@@ -172,9 +173,12 @@ fn clients_without_the_runs_certificates_are_refused() {
     std::fs::write(&no_cert, format!(r#"{{ transport: {{ link: {{ tls: {{ root_ca_certificate: "{}" }} }} }} }}"#, ca.display())).unwrap();
     refused(&recorder_args(&dir, &router, &["--zenoh-config", no_cert.to_str().unwrap()]), "no client certificate");
     refused(&recorder_args(&dir, &router, &["--tls", foreign.to_str().unwrap()]), "a foreign CA");
-    refused(&recorder_args(&dir, &router.replacen("tls/", "tcp/", 1), &[]), "plain tcp/ to a TLS router");
+    refused(&recorder_args(&dir, &router.replacen("quic/", "tcp/", 1), &[]), "plain tcp/ to a TLS router");
     let (ok, err, _) = probe(&recorder_args(&dir, &router, &[]));
-    assert!(!ok && err.contains("pass --tls DIR"), "a tls/ endpoint without --tls:\n{err}");
+    assert!(!ok && err.contains("pass --tls DIR"), "a quic/ endpoint without --tls:\n{err}");
+    let tcp_tls = router.replacen("quic/", "tls/", 1);
+    let (ok, err, _) = probe(&recorder_args(&dir, &tcp_tls, &["--tls", ours.to_str().unwrap()]));
+    assert!(!ok && err.contains("zenoh#2557") && err.contains(&router), "a tls/ endpoint with --tls:\n{err}");
     let (ok, err, _) = probe(&recorder_args(&dir, &router, &["--tls", ours.to_str().unwrap()]));
     assert!(ok, "our own recorder was refused:\n{err}");
 }

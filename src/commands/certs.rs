@@ -36,7 +36,7 @@ pub fn run(args: &CertsArgs) -> anyhow::Result<()> {
         println!("{name:>14}  {}", path.display());
     }
     println!(
-        "mutual TLS: pass --tls {} to every role (endpoints tls/HOST:PORT); keep {} secret",
+        "mutual TLS: pass --tls {} to every role (endpoints quic/HOST:PORT); keep {} secret",
         out.display(),
         out.join(CA_KEY).display()
     );

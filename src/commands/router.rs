@@ -13,7 +13,7 @@ pub fn run(args: &RouterArgs) -> anyhow::Result<()> {
     let mut z = args.zenoh.clone();
     z.mode = Some("router".into());
     if z.listen.is_empty() && z.zenoh_config.is_none() {
-        let proto = if z.tls.is_some() { "tls" } else { "tcp" };
+        let proto = if z.tls.is_some() { crate::transport::tls::SECURE_SCHEME } else { "tcp" };
         z.listen = vec![format!("{proto}/127.0.0.1:7447")];
     }
     let mut config = z.config("router")?;

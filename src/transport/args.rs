@@ -35,7 +35,7 @@ pub struct ZenohArgs {
     pub run: String,
     /// Mutual TLS with the certificates in DIR (made by `trgail certs --out DIR`): this role
     /// presents its own certificate and trusts only DIR's CA. Every --listen/--connect
-    /// endpoint must then be tls/HOST:PORT.
+    /// endpoint must then be quic/HOST:PORT (TLS 1.3 over QUIC, UDP).
     #[arg(long = "tls", value_name = "DIR", env = "TRGAIL_TLS")]
     pub tls: Option<PathBuf>,
     /// Which certificate of the --tls directory to present [default: the role's own:
@@ -83,17 +83,18 @@ impl ZenohArgs {
 
     /// What to check when a session does not open with these flags.
     fn open_hint(&self) -> String {
-        let tls_endpoint = self.connect.iter().any(|e| e.starts_with("tls/"));
+        let tls_endpoint = self.connect.iter().any(|e| e.starts_with("quic/") || e.starts_with("tls/"));
         if self.tls.is_some() {
-            "; with --tls: is the router up on that tls/ endpoint, signed by the same CA (the same \
-             `trgail certs` directory), and does its certificate name the host connected to (--san)?"
+            "; with --tls: is the router up on that quic/ endpoint (UDP: is the port open for UDP?), \
+             signed by the same CA (the same `trgail certs` directory), and does its certificate \
+             name the host connected to (--san)?"
                 .into()
         } else if tls_endpoint {
-            "; on a tls/ endpoint: does the --zenoh-config file give a client certificate and key that \
-             the router's CA signed (or pass --tls DIR)?"
+            "; on a quic/ or tls/ endpoint: does the --zenoh-config file give a client certificate and \
+             key that the router's CA signed (or pass --tls DIR)?"
                 .into()
         } else if !self.connect.is_empty() {
-            "; if the router uses TLS, connect with tls/HOST:PORT and --tls DIR".into()
+            "; if the router uses TLS, connect with quic/HOST:PORT and --tls DIR".into()
         } else {
             String::new()
         }
@@ -173,8 +174,8 @@ impl ZenohArgs {
             set(&mut c, "listen/endpoints", endpoints(&self.listen)?)?;
         } else if self.zenoh_config.is_none() && !client {
             // A peer listens on all interfaces by default: keep it on loopback.
-            let local = if tls { r#"["tls/127.0.0.1:0"]"# } else { r#"["tcp/127.0.0.1:0"]"# };
-            set(&mut c, "listen/endpoints", local.into())?;
+            let scheme = if tls { super::tls::SECURE_SCHEME } else { "tcp" };
+            set(&mut c, "listen/endpoints", format!(r#"["{scheme}/127.0.0.1:0"]"#))?;
         }
         if !self.connect.is_empty() {
             set(&mut c, "connect/endpoints", endpoints(&self.connect)?)?;

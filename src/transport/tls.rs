@@ -87,15 +87,33 @@ impl TlsFiles {
     }
 }
 
-/// Checks that every endpoint matches the security setting: all `tls/` with TLS on, none
-/// `tls/` without it.
+/// The endpoint scheme for mutual TLS: QUIC (TLS 1.3 inside QUIC, over UDP).
+///
+/// Not `tls/`: zenoh 1.10's TLS-over-TCP link hands one rustls connection to its reading and
+/// its writing task at once (eclipse-zenoh/zenoh#2557, open in 1.10.2, the latest release).
+/// rustls does not allow that: while the reader processes records, the writer sees a
+/// half-replaced connection state, and a router under two-way traffic aborted on an
+/// allocation of a pointer-sized length (CI, `secure_compose_up_trains_over_mutual_tls`).
+/// QUIC's link keeps separate send and receive streams, each used by one task.
+pub const SECURE_SCHEME: &str = "quic";
+
+/// Checks that every endpoint matches the security setting: all `quic/` with TLS on, none
+/// `quic/` or `tls/` without it; `tls/` is refused with TLS on, with the reason and the fix.
 pub fn check_endpoints(endpoints: &[String], tls: bool) -> anyhow::Result<()> {
     for e in endpoints {
-        let is_tls = e.starts_with("tls/");
-        if tls && !is_tls {
-            bail!("endpoint {e:?} is not TLS, yet --tls is set: use tls/HOST:PORT (plain links are refused by a TLS router anyway)");
+        let secure = e.starts_with("quic/");
+        let tcp_tls = e.starts_with("tls/");
+        if tls && tcp_tls {
+            bail!(
+                "endpoint {e:?}: zenoh 1.10's tls/ link is unsound under two-way traffic (it can corrupt \
+                 memory: eclipse-zenoh/zenoh#2557); use quic/{}, the same certificates over QUIC",
+                &e["tls/".len()..]
+            );
         }
-        if !tls && is_tls {
+        if tls && !secure {
+            bail!("endpoint {e:?} is not TLS, yet --tls is set: use quic/HOST:PORT (plain links are refused by a TLS router anyway)");
+        }
+        if !tls && (secure || tcp_tls) {
             bail!("endpoint {e:?} needs certificates: pass --tls DIR (made by `trgail certs --out DIR`)");
         }
     }
@@ -127,11 +145,16 @@ mod tests {
 
     #[test]
     fn endpoints_must_match_the_security_setting() {
+        let quic = vec!["quic/127.0.0.1:7447".to_string()];
         let tls = vec!["tls/127.0.0.1:7447".to_string()];
         let tcp = vec!["tcp/127.0.0.1:7447".to_string()];
-        check_endpoints(&tls, true).unwrap();
+        check_endpoints(&quic, true).unwrap();
         check_endpoints(&tcp, false).unwrap();
         assert!(check_endpoints(&tcp, true).unwrap_err().to_string().contains("not TLS"));
-        assert!(check_endpoints(&tls, false).unwrap_err().to_string().contains("--tls DIR"));
+        let err = check_endpoints(&tls, true).unwrap_err().to_string();
+        assert!(err.contains("zenoh#2557") && err.contains("use quic/127.0.0.1:7447"), "{err}");
+        for e in [&quic, &tls] {
+            assert!(check_endpoints(e, false).unwrap_err().to_string().contains("--tls DIR"));
+        }
     }
 }

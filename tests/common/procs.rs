@@ -29,7 +29,7 @@ impl Run {
         Run::with_scheme(dir, run, "tcp", Vec::new())
     }
 
-    /// As [`Run::new`], with the router on `scheme` (tcp or tls) and `zenoh_extra` passed to
+    /// As [`Run::new`], with the router on `scheme` (tcp, or quic with --tls) and `zenoh_extra` passed to
     /// every process.
     pub fn with_scheme(dir: &Path, run: &str, scheme: &str, zenoh_extra: Vec<String>) -> Run {
         let config = dir.join("run.toml");
