@@ -9,9 +9,9 @@
 # Environment: TRGAIL_STEPS (step budget, default 1000000), TRGAIL_RUNS (host folder for the
 # run, default ../runs from this file), TRGAIL_PORT (the router's port on the host, 7447).
 # More actors: --scale actor=N (each takes its container's hostname as its id).
-# `docker-compose logs -f learner` follows the training. A role that crashes is restarted
-# (restart: on-failure) and rejoins: the learner and discriminator resume from their latest
-# checkpoints (--resume auto). When the learner finishes, every role exits 0 and `up` returns.
+# `docker-compose logs -f learner` follows the training. A role that crashes (the router
+# too) is restarted (restart: on-failure) and rejoins: the learner and discriminator resume
+# from their latest checkpoints (--resume auto). When the learner finishes, every role exits 0 and `up` returns.
 # Endpoints come from the environment (TRGAIL_LISTEN, TRGAIL_CONNECT; TRGAIL_TLS and TRGAIL_ACL
 # in secure/docker-compose.yml, which adds mutual TLS and access control on top of this file).
 
@@ -33,6 +33,9 @@ services:
   router:
     image: trgail:latest
     init: true
+    # A crashed router comes back on the same name and port; clients retry it and re-declare
+    # what they had (tests/compose.rs kills it mid-run).
+    restart: on-failure
     command: ["router", "--run", "compose", "--until-run-ends"]
     environment:
       TRGAIL_LISTEN: tcp/0.0.0.0:7447

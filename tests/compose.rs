@@ -51,21 +51,33 @@ impl Project {
         String::from_utf8_lossy(&self.run(&["logs", "--no-color"]).stdout).into_owned()
     }
 
-    /// `(service container name, exit code, restart count)` of every container.
-    fn exits(&self) -> Vec<(String, i64, i64)> {
+    /// Every container of the project: its service, name, exit code and restart count.
+    fn exits(&self) -> Vec<Exit> {
         let ids = String::from_utf8(self.run(&["ps", "-a", "-q"]).stdout).unwrap();
+        let format = r#"{{index .Config.Labels "com.docker.compose.service"}} {{.Name}} {{.State.ExitCode}} {{.RestartCount}}"#;
         ids.split_whitespace()
             .map(|id| {
-                let out = Command::new("docker")
-                    .args(["inspect", "-f", "{{.Name}} {{.State.ExitCode}} {{.RestartCount}}", id])
-                    .output()
-                    .unwrap();
+                let out = Command::new("docker").args(["inspect", "-f", format, id]).output().unwrap();
                 let text = String::from_utf8(out.stdout).unwrap();
                 let v: Vec<&str> = text.split_whitespace().collect();
-                (v[0].trim_start_matches('/').to_string(), v[1].parse().unwrap(), v[2].parse().unwrap())
+                Exit {
+                    service: v[0].to_string(),
+                    name: v[1].trim_start_matches('/').to_string(),
+                    code: v[2].parse().unwrap(),
+                    restarts: v[3].parse().unwrap(),
+                }
             })
             .collect()
     }
+}
+
+/// How one container of a project ended.
+#[derive(Debug)]
+struct Exit {
+    service: String,
+    name: String,
+    code: i64,
+    restarts: i64,
 }
 
 impl Drop for Project {
@@ -107,17 +119,37 @@ fn log_info(log: &Path) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).unwrap()
 }
 
-/// Brings `files` up as one project of this test on a 50k-step run and waits for `up` to
-/// return (at most 5 minutes); asserts every service ran and exited 0 without a restart.
-/// Returns the host folder of the run's files, `up`'s seconds and every container's log.
-fn compose_up(tag: &str, files: &[&str], services: &[&str]) -> (PathBuf, f64, String) {
+/// What a test does while `up` runs, given the project and the host folder of the run's files.
+type During<'a> = Box<dyn FnOnce(&Project, &Path) + 'a>;
+
+/// What a compose run of this test is: its files, its step budget, what the test does while
+/// `up` runs and the one service that must restart (exactly once).
+struct Scenario<'a> {
+    files: &'a [&'a str],
+    steps: u64,
+    during: During<'a>,
+    restarted: Option<&'a str>,
+}
+
+impl<'a> Scenario<'a> {
+    /// A 50k-step run of `files` that nothing disturbs.
+    fn plain(files: &'a [&'a str]) -> Scenario<'a> {
+        Scenario { files, steps: 50_000, during: Box::new(|_, _| {}), restarted: None }
+    }
+}
+
+/// Brings the scenario up as one project of this test and waits for `up` to return (at most
+/// 5 minutes); asserts every service ran and exited 0, none restarted but the scenario's
+/// `restarted` (once). Returns the host folder of the run's files, `up`'s seconds and every
+/// container's log.
+fn compose_up(tag: &str, scenario: Scenario, services: &[&str]) -> (PathBuf, f64, String) {
     let runs = common::temp_dir(tag);
     let port = trgail::transport::free_port().unwrap();
     let project = Project {
         name: format!("trgail-test-{tag}-{}", std::process::id()),
-        files: files.iter().map(|f| root().join(f)).collect(),
+        files: scenario.files.iter().map(|f| root().join(f)).collect(),
         env: vec![
-            ("TRGAIL_STEPS".into(), "50000".into()),
+            ("TRGAIL_STEPS".into(), scenario.steps.to_string()),
             ("TRGAIL_RUNS".into(), runs.display().to_string()),
             ("TRGAIL_PORT".into(), port.to_string()),
         ],
@@ -125,6 +157,7 @@ fn compose_up(tag: &str, files: &[&str], services: &[&str]) -> (PathBuf, f64, St
     let _ = project.run(&["down", "--remove-orphans"]);
     let t = Instant::now();
     let mut up = project.command(&["up", "--no-color"]).stdout(Stdio::null()).stderr(Stdio::null()).spawn().unwrap();
+    (scenario.during)(&project, &runs.join("compose"));
     let deadline = Duration::from_secs(300);
     let status = loop {
         if let Some(s) = up.try_wait().unwrap() {
@@ -142,13 +175,34 @@ fn compose_up(tag: &str, files: &[&str], services: &[&str]) -> (PathBuf, f64, St
     let exits = project.exits();
     eprintln!("{tag}: compose up returned after {up_s:.1} s; containers: {exits:?}");
     for s in services {
-        assert!(exits.iter().any(|(n, _, _)| n.contains(&format!("_{s}_")) || n.contains(&format!("-{s}-"))), "no {s} container: {exits:?}");
+        assert!(exits.iter().any(|e| e.service == *s), "no {s} container: {exits:?}");
     }
-    assert_eq!(exits.iter().filter(|(n, _, _)| n.contains("actor")).count(), 2, "{exits:?}");
-    for (name, code, restarts) in &exits {
-        assert_eq!((*code, *restarts), (0, 0), "{name} exited {code} after {restarts} restarts:\n{logs}");
+    assert_eq!(exits.iter().filter(|e| e.service == "actor").count(), 2, "{exits:?}");
+    for e in &exits {
+        let expected = i64::from(scenario.restarted == Some(e.service.as_str()));
+        assert_eq!((e.code, e.restarts), (0, expected), "{} exited {} after {} restarts:\n{logs}", e.name, e.code, e.restarts);
     }
     (runs.join("compose"), up_s, logs)
+}
+
+/// Waits (at most `bound`) until the run in `dir` has logged `rows` updates to metrics.csv.
+fn wait_for_updates(dir: &Path, rows: usize, bound: Duration) {
+    let t = Instant::now();
+    let updates = || std::fs::read_to_string(dir.join("metrics.csv")).map_or(0, |m| m.lines().count().saturating_sub(1));
+    while updates() < rows {
+        assert!(t.elapsed() < bound, "{} updates in {bound:?}", updates());
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+/// SIGKILLs the main process of `service`'s container from the host, as a crash would (a
+/// `docker kill` counts as a manual stop, which no restart policy undoes).
+fn crash(project: &Project, service: &str) {
+    let ids = String::from_utf8(project.run(&["ps", "-q", service]).stdout).unwrap();
+    let id = ids.split_whitespace().next().unwrap_or_else(|| panic!("no {service} container"));
+    let out = Command::new("docker").args(["inspect", "-f", "{{.State.Pid}}", id]).output().unwrap();
+    let pid = String::from_utf8(out.stdout).unwrap().trim().to_string();
+    assert!(Command::new("kill").args(["-KILL", &pid]).status().unwrap().success(), "kill {service} (pid {pid})");
 }
 
 const SERVICES: [&str; 6] = ["router", "learner", "discriminator", "expert-stream", "recorder", "actor"];
@@ -164,7 +218,7 @@ fn trained(dir: &Path) -> serde_json::Value {
 #[test]
 fn compose_up_trains_and_every_service_exits_0() {
     let _serial = build_images();
-    let (dir, _, _) = compose_up("compose", &["deploy/docker-compose.yml"], &SERVICES);
+    let (dir, _, _) = compose_up("compose", Scenario::plain(&["deploy/docker-compose.yml"]), &SERVICES);
     let summary = trained(&dir);
     let actors: Vec<String> = summary["actors_seen"].as_array().unwrap().iter().map(|a| a.as_str().unwrap().to_string()).collect();
     for f in ["metrics.csv", "curve.svg", "config.toml", "checkpoints/best.safetensors", "disc/latest/meta.json"] {
@@ -195,7 +249,7 @@ fn secure_compose_up_trains_over_mutual_tls() {
     let files = ["deploy/docker-compose.yml", "deploy/secure/docker-compose.yml"];
     let mut services = SERVICES.to_vec();
     services.push("certs");
-    let (dir, up_s, logs) = compose_up("compose-secure", &files, &services);
+    let (dir, up_s, logs) = compose_up("compose-secure", Scenario::plain(&files), &services);
     assert!(logs.contains("mutual TLS with /certs, access control /etc/trgail/acl.json5"), "{logs}");
     trained(&dir);
     let certs = dir.parent().unwrap().join("certs");
@@ -203,4 +257,24 @@ fn secure_compose_up_trains_over_mutual_tls() {
         assert!(certs.join(f).is_file(), "{f} missing in {}", certs.display());
     }
     eprintln!("secure compose: trained 50k steps over mutual TLS in {up_s:.1} s");
+}
+
+/// The router crashes (SIGKILL) after the first updates: docker restarts it (`restart:
+/// on-failure`), every role reconnects, the run trains its whole budget with both actors and
+/// ends, and every service exits 0; only the router restarted, once.
+#[test]
+fn compose_up_survives_a_router_crash() {
+    let _serial = build_images();
+    let during = |project: &Project, dir: &Path| {
+        wait_for_updates(dir, 3, Duration::from_secs(120));
+        crash(project, "router");
+        eprintln!("router killed after 3 updates");
+    };
+    let files = ["deploy/docker-compose.yml"];
+    let scenario = Scenario { files: &files, steps: 120_000, during: Box::new(during), restarted: Some("router") };
+    let (dir, up_s, logs) = compose_up("compose-router-crash", scenario, &SERVICES);
+    let summary = trained(&dir);
+    assert!(summary["env_steps"].as_u64().unwrap() >= 120_000, "{summary}");
+    assert_eq!(logs.matches("trgail router up on").count(), 2, "the router did not come back:\n{logs}");
+    eprintln!("router crash survived: 120k steps, compose up returned after {up_s:.1} s");
 }
