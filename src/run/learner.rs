@@ -186,9 +186,7 @@ impl Role for LearnerRole {
         let (cpu_s, counters) = start.elapsed();
         self.actors.ended.store(true, Ordering::Relaxed);
         // The helpers stop now (the evaluation below needs none of them) and exit with success.
-        if let Ok(key) = self.bus.keys().status("learner") {
-            self.bus.put_json(&key, &super::watch::finished_status(summary.version, summary.env_steps));
-        }
+        let _finished = super::watch::FinishedStatus::publish(self.bus.clone(), summary.version, summary.env_steps);
         let monitor = self.monitor.lock().unwrap_or_else(PoisonError::into_inner);
         monitor.finish();
         let ckpt = self.run_dir.join("checkpoints");

@@ -1,6 +1,7 @@
 //! [`LearnerWatch`]: how the helper roles (actors, discriminator, expert stream, recorder)
 //! learn that the run is over. The learner publishes `{"state": "finished"}` on
-//! `trgail/<run>/status/learner` when its training ends: the helpers stop at once and succeed.
+//! `trgail/<run>/status/learner` when its training ends, and again every second until it exits
+//! ([`FinishedStatus`]): the helpers stop at once and succeed.
 //! A learner that vanishes without it (its liveliness token gone for the timeout) has crashed
 //! or been cut off: the helpers stop with an error, so a restart policy (docker's
 //! `on-failure`) brings them back to wait for the restarted learner.
@@ -12,8 +13,61 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// The learner's status message once its training has ended.
-pub fn finished_status(version: u64, env_steps: u64) -> serde_json::Value {
+fn finished_status(version: u64, env_steps: u64) -> serde_json::Value {
     serde_json::json!({ "state": FINISHED, "version": version, "env_steps": env_steps })
+}
+
+/// How often [`FinishedStatus`] repeats the learner's finished status.
+pub const FINISHED_REPEAT: Duration = Duration::from_secs(1);
+
+/// The learner's finished status, published at once and again every [`FINISHED_REPEAT`]
+/// until dropped (the learner holds it while it evaluates and writes its files): a watcher
+/// that joins meanwhile, such as a router or helper restarted after the first message, still
+/// learns that the run is over.
+pub struct FinishedStatus {
+    stop: Arc<AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl FinishedStatus {
+    /// Publishes the status of a training that ended at `version` after `env_steps`.
+    pub fn publish(bus: Arc<Bus>, version: u64, env_steps: u64) -> FinishedStatus {
+        let stop = Arc::new(AtomicBool::new(false));
+        let key = match bus.keys().status("learner") {
+            Ok(key) => key,
+            Err(e) => {
+                tracing::warn!("the learner's status key: {e:#}; the run's end is not announced");
+                return FinishedStatus { stop, thread: None };
+            }
+        };
+        let status = finished_status(version, env_steps);
+        bus.put_json(&key, &status);
+        let quit = stop.clone();
+        let repeat = move || {
+            let mut last = Instant::now();
+            while !quit.load(Ordering::Relaxed) {
+                std::thread::sleep(Duration::from_millis(50));
+                if last.elapsed() >= FINISHED_REPEAT {
+                    bus.put_json(&key, &status);
+                    last = Instant::now();
+                }
+            }
+        };
+        let thread = std::thread::Builder::new().name("finished-status".into()).spawn(repeat);
+        if let Err(e) = &thread {
+            tracing::warn!("cannot start the thread repeating the finished status: {e}; it was sent once");
+        }
+        FinishedStatus { stop, thread: thread.ok() }
+    }
+}
+
+impl Drop for FinishedStatus {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
 }
 
 /// The `state` of [`finished_status`].
@@ -42,9 +96,9 @@ impl LearnerWatch {
         let (done, done_stop) = (state.clone(), stop.clone());
         let status = bus.subscribe_raw(&bus.keys().status("learner")?, move |_, bytes, _| {
             let v: serde_json::Value = serde_json::from_slice(&bytes).unwrap_or_default();
-            if v["state"] == FINISHED {
+            // The status repeats while the learner evaluates: act on the first.
+            if v["state"] == FINISHED && done.swap(DONE, Ordering::SeqCst) != DONE {
                 tracing::info!("the learner finished the run: stopping");
-                done.store(DONE, Ordering::SeqCst);
                 done_stop.store(true, Ordering::SeqCst);
             }
         })?;
@@ -142,5 +196,31 @@ impl RunEnd {
     pub fn over(&self) -> bool {
         let finished = *self.finished_at.lock().unwrap_or_else(|e| e.into_inner());
         finished.is_some_and(|t| self.live.lock().unwrap_or_else(|e| e.into_inner()).is_empty() || t.elapsed() > RUN_END_GRACE)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::transport::ZenohArgs;
+
+    /// A helper that starts watching after the learner's first finished status (a restart)
+    /// still stops, on a repeat, and succeeds.
+    #[test]
+    fn a_watcher_that_joins_after_the_finished_status_still_stops() {
+        let args = ZenohArgs::loopback("finished-late", None, None).shared("learner").unwrap();
+        let learner = Arc::new(Bus::open(&args, "learner").unwrap());
+        let finished = FinishedStatus::publish(learner, 7, 1_000);
+        std::thread::sleep(Duration::from_millis(300));
+        let helper = Bus::open(&args, "recorder").unwrap();
+        let stop = Arc::new(AtomicBool::new(false));
+        let watch = LearnerWatch::start(&helper, Some(Duration::from_secs(60)), stop.clone()).unwrap().unwrap();
+        let t = Instant::now();
+        while !stop.load(Ordering::SeqCst) {
+            assert!(t.elapsed() < 3 * FINISHED_REPEAT, "no finished status within {:?}", t.elapsed());
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        watch.outcome("recorder").unwrap();
+        drop(finished);
     }
 }
