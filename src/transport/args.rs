@@ -83,15 +83,19 @@ impl ZenohArgs {
 
     /// What to check when a session does not open with these flags.
     fn open_hint(&self) -> String {
-        let tls_endpoint = self.connect.iter().any(|e| e.starts_with("quic/") || e.starts_with("tls/"));
-        if self.tls.is_some() {
+        let quic_endpoint = self.connect.iter().any(|e| e.starts_with("quic/"));
+        if self.connect.iter().any(|e| e.starts_with("tls/")) {
+            "; this build has no tls/ link (zenoh 1.10's is unsound under two-way traffic: \
+             eclipse-zenoh/zenoh#2557): connect with quic/HOST:PORT, the same certificates over QUIC"
+                .into()
+        } else if self.tls.is_some() {
             "; with --tls: is the router up on that quic/ endpoint (UDP: is the port open for UDP?), \
              signed by the same CA (the same `trgail certs` directory), and does its certificate \
              name the host connected to (--san)?"
                 .into()
-        } else if tls_endpoint {
-            "; on a quic/ or tls/ endpoint: does the --zenoh-config file give a client certificate and \
-             key that the router's CA signed (or pass --tls DIR)?"
+        } else if quic_endpoint {
+            "; on a quic/ endpoint: does the --zenoh-config file give a client certificate and key \
+             that the router's CA signed (or pass --tls DIR)?"
                 .into()
         } else if !self.connect.is_empty() {
             "; if the router uses TLS, connect with quic/HOST:PORT and --tls DIR".into()
@@ -224,6 +228,16 @@ mod tests {
         let bad = ZenohArgs { mode: Some("leader".into()), ..ZenohArgs::loopback("r", None, None) };
         assert!(bad.config("learner").unwrap_err().to_string().contains("peer, client or router"));
         std::fs::remove_file(file).unwrap();
+    }
+
+    #[test]
+    fn the_open_hint_names_what_to_check_for_the_endpoint() {
+        let to = |e: &str| ZenohArgs { connect: vec![e.to_string()], ..ZenohArgs::loopback("r", None, None) };
+        assert!(to("tls/10.0.0.5:7447").open_hint().contains("no tls/ link"));
+        assert!(to("quic/10.0.0.5:7447").open_hint().contains("--zenoh-config file give a client certificate"));
+        assert!(to("tcp/10.0.0.5:7447").open_hint().contains("connect with quic/HOST:PORT and --tls DIR"));
+        let with_certs = ZenohArgs { tls: Some("certs".into()), ..to("quic/10.0.0.5:7447") };
+        assert!(with_certs.open_hint().contains("open for UDP"));
     }
 
     #[test]
