@@ -25,45 +25,40 @@ pub const FINISHED_REPEAT: Duration = Duration::from_secs(1);
 /// that joins meanwhile, such as a router or helper restarted after the first message, still
 /// learns that the run is over.
 pub struct FinishedStatus {
-    stop: Arc<AtomicBool>,
+    /// Dropping it ends the repeats at once.
+    stop: Option<std::sync::mpsc::Sender<()>>,
     thread: Option<std::thread::JoinHandle<()>>,
 }
 
 impl FinishedStatus {
     /// Publishes the status of a training that ended at `version` after `env_steps`.
     pub fn publish(bus: Arc<Bus>, version: u64, env_steps: u64) -> FinishedStatus {
-        let stop = Arc::new(AtomicBool::new(false));
         let key = match bus.keys().status("learner") {
             Ok(key) => key,
             Err(e) => {
                 tracing::warn!("the learner's status key: {e:#}; the run's end is not announced");
-                return FinishedStatus { stop, thread: None };
+                return FinishedStatus { stop: None, thread: None };
             }
         };
         let status = finished_status(version, env_steps);
         bus.put_json(&key, &status);
-        let quit = stop.clone();
+        let (stop, stopped) = std::sync::mpsc::channel::<()>();
         let repeat = move || {
-            let mut last = Instant::now();
-            while !quit.load(Ordering::Relaxed) {
-                std::thread::sleep(Duration::from_millis(50));
-                if last.elapsed() >= FINISHED_REPEAT {
-                    bus.put_json(&key, &status);
-                    last = Instant::now();
-                }
+            while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = stopped.recv_timeout(FINISHED_REPEAT) {
+                bus.put_json(&key, &status);
             }
         };
         let thread = std::thread::Builder::new().name("finished-status".into()).spawn(repeat);
         if let Err(e) = &thread {
             tracing::warn!("cannot start the thread repeating the finished status: {e}; it was sent once");
         }
-        FinishedStatus { stop, thread: thread.ok() }
+        FinishedStatus { stop: Some(stop), thread: thread.ok() }
     }
 }
 
 impl Drop for FinishedStatus {
     fn drop(&mut self) {
-        self.stop.store(true, Ordering::Relaxed);
+        drop(self.stop.take());
         if let Some(t) = self.thread.take() {
             let _ = t.join();
         }
