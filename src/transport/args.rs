@@ -83,8 +83,8 @@ impl ZenohArgs {
 
     /// What to check when a session does not open with these flags.
     fn open_hint(&self) -> String {
-        let quic_endpoint = self.connect.iter().any(|e| e.starts_with("quic/"));
-        if self.connect.iter().any(|e| e.starts_with("tls/")) {
+        let quic_endpoint = self.connect.iter().any(|e| super::tls::is_secure(e));
+        if self.connect.iter().any(|e| super::tls::tcp_tls_address(e).is_some()) {
             "; this build has no tls/ link (zenoh 1.10's is unsound under two-way traffic: \
              eclipse-zenoh/zenoh#2557): connect with quic/HOST:PORT, the same certificates over QUIC"
                 .into()

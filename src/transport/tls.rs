@@ -97,23 +97,32 @@ impl TlsFiles {
 /// QUIC's link keeps separate send and receive streams, each used by one task.
 pub const SECURE_SCHEME: &str = "quic";
 
+/// Whether `endpoint` is on [`SECURE_SCHEME`].
+pub fn is_secure(endpoint: &str) -> bool {
+    endpoint.strip_prefix(SECURE_SCHEME).is_some_and(|rest| rest.starts_with('/'))
+}
+
+/// The address of `endpoint` if it is on zenoh's TLS-over-TCP link (`tls/`), which trgail
+/// refuses.
+pub fn tcp_tls_address(endpoint: &str) -> Option<&str> {
+    endpoint.strip_prefix("tls/")
+}
+
 /// Checks that every endpoint matches the security setting: all `quic/` with TLS on, none
 /// `quic/` or `tls/` without it; `tls/` is refused with TLS on, with the reason and the fix.
 pub fn check_endpoints(endpoints: &[String], tls: bool) -> anyhow::Result<()> {
     for e in endpoints {
-        let secure = e.starts_with("quic/");
-        let tcp_tls = e.starts_with("tls/");
-        if tls && tcp_tls {
+        let (secure, tcp_tls) = (is_secure(e), tcp_tls_address(e));
+        if let (true, Some(address)) = (tls, tcp_tls) {
             bail!(
                 "endpoint {e:?}: zenoh 1.10's tls/ link is unsound under two-way traffic (it can corrupt \
-                 memory: eclipse-zenoh/zenoh#2557); use quic/{}, the same certificates over QUIC",
-                &e["tls/".len()..]
+                 memory: eclipse-zenoh/zenoh#2557); use {SECURE_SCHEME}/{address}, the same certificates over QUIC"
             );
         }
         if tls && !secure {
-            bail!("endpoint {e:?} is not TLS, yet --tls is set: use quic/HOST:PORT (plain links are refused by a TLS router anyway)");
+            bail!("endpoint {e:?} is not TLS, yet --tls is set: use {SECURE_SCHEME}/HOST:PORT (plain links are refused by a TLS router anyway)");
         }
-        if !tls && (secure || tcp_tls) {
+        if !tls && (secure || tcp_tls.is_some()) {
             bail!("endpoint {e:?} needs certificates: pass --tls DIR (made by `trgail certs --out DIR`)");
         }
     }
