@@ -11,7 +11,8 @@
 # More actors: --scale actor=N (each takes its container's hostname as its id).
 # `docker-compose logs -f learner` follows the training. A role that crashes (the router
 # too) is restarted (restart: on-failure) and rejoins: the learner and discriminator resume
-# from their latest checkpoints (--resume auto). When the learner finishes, every role exits 0 and `up` returns.
+# from their latest checkpoints (--resume auto). When the learner finishes, every role exits 0
+# and `up` returns.
 # Endpoints come from the environment (TRGAIL_LISTEN, TRGAIL_CONNECT; TRGAIL_TLS and TRGAIL_ACL
 # in secure/docker-compose.yml, which adds mutual TLS and access control on top of this file).
 

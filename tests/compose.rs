@@ -188,7 +188,7 @@ fn compose_up(tag: &str, scenario: Scenario, services: &[&str]) -> (PathBuf, f64
 /// Waits (at most `bound`) until the run in `dir` has logged `rows` updates to metrics.csv.
 fn wait_for_updates(dir: &Path, rows: usize, bound: Duration) {
     let t = Instant::now();
-    let updates = || std::fs::read_to_string(dir.join("metrics.csv")).map_or(0, |m| m.lines().count().saturating_sub(1));
+    let updates = || common::procs::metrics(dir).1.len();
     while updates() < rows {
         assert!(t.elapsed() < bound, "{} updates in {bound:?}", updates());
         std::thread::sleep(Duration::from_millis(100));

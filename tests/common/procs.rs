@@ -135,19 +135,7 @@ impl Run {
 
     /// metrics.csv rows as (version, disc_version), and the raw lines after the header.
     pub fn metrics(&self) -> (Vec<(u64, Option<u64>)>, Vec<String>) {
-        let text = std::fs::read_to_string(self.dir.join("metrics.csv")).unwrap_or_default();
-        let mut lines = text.lines();
-        let Some(header) = lines.next() else { return (Vec::new(), Vec::new()) };
-        let disc_col = header.split(',').position(|c| c == "disc_version").unwrap();
-        let rows: Vec<String> = lines.map(str::to_string).collect();
-        let parsed = rows
-            .iter()
-            .filter_map(|l| {
-                let v: Vec<&str> = l.split(',').collect();
-                Some((v.first()?.parse().ok()?, v.get(disc_col).and_then(|d| d.parse().ok())))
-            })
-            .collect();
-        (parsed, rows)
+        metrics(&self.dir)
     }
 
     pub fn version(&self) -> u64 {
@@ -201,4 +189,22 @@ pub fn wait_exit(child: &mut Child, bound: Duration) -> Option<bool> {
         }
         std::thread::sleep(Duration::from_millis(50));
     }
+}
+
+/// The metrics.csv of the run in `dir`: its rows as (version, disc_version), and the raw
+/// lines after the header (none while the file is missing).
+pub fn metrics(dir: &Path) -> (Vec<(u64, Option<u64>)>, Vec<String>) {
+    let text = std::fs::read_to_string(dir.join("metrics.csv")).unwrap_or_default();
+    let mut lines = text.lines();
+    let Some(header) = lines.next() else { return (Vec::new(), Vec::new()) };
+    let disc_col = header.split(',').position(|c| c == "disc_version").unwrap();
+    let rows: Vec<String> = lines.map(str::to_string).collect();
+    let parsed = rows
+        .iter()
+        .filter_map(|l| {
+            let v: Vec<&str> = l.split(',').collect();
+            Some((v.first()?.parse().ok()?, v.get(disc_col).and_then(|d| d.parse().ok())))
+        })
+        .collect();
+    (parsed, rows)
 }
