@@ -9,6 +9,7 @@
 //! `discriminator`.
 
 use super::parse_task;
+use crate::config::task_defaults::task_default_notes;
 use crate::config::{Algo, TrainConfig};
 use crate::demos::DemoSet;
 use clap::Args;
@@ -35,10 +36,13 @@ pub fn config_default(key: &str) -> Option<String> {
 
 /// `text` followed by `[config KEY; default: VALUE]` (or `default: unset, UNSET` when the key
 /// has no default value): the help of a flag that overrides `key`.
+/// Where a task's own default differs ([`task_default_notes`]), it follows:
+/// `[config KEY; default: VALUE; thrower: VALUE (ALGOS)]`.
 pub fn help_for(text: &str, key: &str, unset: &str) -> String {
+    let notes: String = task_default_notes(key).iter().map(|n| format!("; {n}")).collect();
     match config_default(key) {
-        Some(v) => format!("{text} [config {key}; default: {v}]"),
-        None => format!("{text} [config {key}; default: unset, {unset}]"),
+        Some(v) => format!("{text} [config {key}; default: {v}{notes}]"),
+        None => format!("{text} [config {key}; default: unset, {unset}{notes}]"),
     }
 }
 
@@ -67,19 +71,16 @@ pub struct RunArgs {
     pub model: Option<PathBuf>,
     #[arg(long, help = h("Base seed (envs, actions, network init).", "seed"))]
     pub seed: Option<u64>,
+    #[arg(long, value_name = "BOOL", help = h("Start from the task's own defaults where they differ from the global ones (today Thrower's σ floor for trgail, gail and ppo; the help of each such flag names them); false = the global defaults for every task.", "task_defaults"))]
+    pub task_defaults: Option<bool>,
 }
 
 impl RunArgs {
-    /// The config file (or the defaults) with these flags applied. Not validated yet: the
-    /// other groups apply first.
-    pub fn load(&self) -> anyhow::Result<TrainConfig> {
-        let mut c = match &self.config {
-            Some(p) => TrainConfig::from_file(p)?,
-            None => TrainConfig::default(),
-        };
-        if let Some(t) = self.task {
-            c.task = t.name().to_string();
-        }
+    /// The config file over the defaults of the run's task and algorithm (`algo` as the
+    /// flags give it), with these flags applied ([`TrainConfig::layered`]). Not validated
+    /// yet: the other groups apply first.
+    pub fn load(&self, algo: Option<Algo>) -> anyhow::Result<TrainConfig> {
+        let mut c = TrainConfig::layered(self.config.as_deref(), self.task, algo, self.task_defaults)?;
         if let Some(m) = &self.model {
             c.model = Some(m.clone());
         }
@@ -289,7 +290,7 @@ impl TrainOverrides {
     /// The config file (or defaults) with every given flag applied. Not validated here: the
     /// [`RunContext`](crate::run::RunContext) every role starts from validates it.
     pub fn resolve(&self) -> anyhow::Result<TrainConfig> {
-        let mut c = self.run.load()?;
+        let mut c = self.run.load(self.algo.algo)?;
         self.actor.apply(&mut c);
         self.demos.apply(&mut c);
         self.algo.apply(&mut c);
@@ -313,6 +314,26 @@ mod tests {
         assert_eq!(h("Env steps.", "steps"), "Env steps. [config steps; default: 1000000]");
         assert_eq!(config_default("ppo.anneal_lr").as_deref(), Some("true"));
         assert_eq!(config_default("disc.inputs").as_deref(), Some("obs-action"));
+        assert_eq!(
+            help_for("Floor.", "ppo.min_log_std", "no floor"),
+            "Floor. [config ppo.min_log_std; default: unset, no floor; thrower: 0.0 (trgail, gail, ppo)]"
+        );
+    }
+
+    #[test]
+    fn the_flags_task_and_algorithm_pick_the_task_defaults() {
+        use clap::Parser;
+        #[derive(Parser)]
+        struct Cli {
+            #[command(flatten)]
+            settings: TrainOverrides,
+        }
+        let resolve = |args: &[&str]| Cli::try_parse_from(args).unwrap().settings.resolve().unwrap();
+        assert_eq!(resolve(&["t", "--task", "thrower"]).ppo.min_log_std, Some(0.0));
+        assert_eq!(resolve(&["t", "--task", "thrower", "--algo", "bc+ppo"]).ppo.min_log_std, None);
+        assert_eq!(resolve(&["t", "--task", "thrower", "--task-defaults", "false"]).ppo.min_log_std, None);
+        assert_eq!(resolve(&["t", "--task", "thrower", "--min-log-std", "-0.5"]).ppo.min_log_std, Some(-0.5));
+        assert_eq!(resolve(&["t", "--task", "striker"]).ppo, TrainConfig::default().ppo);
     }
 
     #[test]

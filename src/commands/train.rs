@@ -68,7 +68,7 @@ pub fn discriminator(args: &DiscriminatorArgs) -> anyhow::Result<()> {
 
 /// `trgail expert-stream`: the expert stream alone.
 pub fn expert_stream(args: &ExpertStreamArgs) -> anyhow::Result<()> {
-    let mut cfg = args.run.load()?;
+    let mut cfg = args.run.load(None)?;
     args.demos.apply(&mut cfg);
     let timeouts = Timeouts::from_secs(crate::run::IDLE_TIMEOUT_S, Some(args.learner_timeout.learner_timeout));
     // These roles write nothing; the directory is the one a run of this config would use.
@@ -89,7 +89,7 @@ pub fn expert_stream(args: &ExpertStreamArgs) -> anyhow::Result<()> {
 
 /// `trgail actor`: one actor role alone.
 pub fn actor(args: &ActorArgs) -> anyhow::Result<()> {
-    let mut cfg = args.run.load()?;
+    let mut cfg = args.run.load(None)?;
     args.actor.apply(&mut cfg);
     let timeouts = Timeouts::from_secs(crate::run::IDLE_TIMEOUT_S, Some(args.learner_timeout.learner_timeout));
     // These roles write nothing; the directory is the one a run of this config would use.

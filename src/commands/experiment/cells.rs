@@ -335,6 +335,8 @@ fn paired<'a>(
 pub(super) fn effective_settings(cfg: &TrainConfig) -> serde_json::Result<Value> {
     let mut v = serde_json::to_value(cfg)?;
     let Some(obj) = v.as_object_mut() else { return Ok(v) };
+    // How the config was loaded, not a setting the run reads.
+    obj.remove("task_defaults");
     if !cfg.algo.uses_discriminator() {
         obj.remove("disc");
     }

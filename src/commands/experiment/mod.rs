@@ -18,7 +18,7 @@
 use crate::run::embedded::train_embedded;
 use crate::run::{RunContext, Timeouts};
 use crate::cli::PaperArgs;
-use crate::config::TrainConfig;
+use crate::config::{Algo, TrainConfig};
 use anyhow::{bail, Context};
 use std::collections::BTreeMap;
 use std::io::{IsTerminal, Write as _};
@@ -156,7 +156,7 @@ fn recheck(planned: CellStatus, path: &Path, spec: &RunSpec, cfg: &TrainConfig) 
 
 /// `trgail experiment paper`.
 pub fn paper(args: &PaperArgs) -> anyhow::Result<()> {
-    let base = base_config(args)?;
+    let base = base_config(args, None, None)?;
     let (plan, runs) = plan_grid(args, &base)?;
     prepare_out(&args.out)?;
     let statuses: Vec<CellStatus> = runs.iter().map(|(s, c)| check_cell(&cell_path(&args.out, s), s, c)).collect();
@@ -220,14 +220,12 @@ pub fn paper(args: &PaperArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The settings every run starts from: `--config` (or the defaults) with `--steps` (its
-/// entry for every task; [`plan_grid`] applies the per-task ones), `--eval-episodes` and
-/// `--record` applied.
-fn base_config(args: &PaperArgs) -> anyhow::Result<TrainConfig> {
-    let mut base = match &args.config {
-        Some(p) => TrainConfig::from_file(p)?,
-        None => TrainConfig::default(),
-    };
+/// The settings a run of `task` and `algo` starts from (the grid's, with both `None`):
+/// `--config` over the defaults of the task and algorithm ([`TrainConfig::layered`]), with
+/// `--steps` (its entry for every task; [`plan_grid`] applies the per-task ones),
+/// `--eval-episodes` and `--record` applied.
+fn base_config(args: &PaperArgs, task: Option<Task>, algo: Option<Algo>) -> anyhow::Result<TrainConfig> {
+    let mut base = TrainConfig::layered(args.config.as_deref(), task, algo, None)?;
     if let Some(s) = args.steps_all() {
         base.steps = s;
     }
@@ -259,8 +257,11 @@ fn plan_grid(args: &PaperArgs, base: &TrainConfig) -> anyhow::Result<(Plan, Vec<
         tasks.iter().map(|&t| (t.name().to_string(), args.steps_for(t).unwrap_or(base.steps))).collect();
     let runs: Vec<(RunSpec, TrainConfig)> = specs
         .iter()
-        .map(|s| (*s, TrainConfig { steps: steps[s.task.name()], ..s.config(base) }))
-        .collect();
+        .map(|s| {
+            let base = base_config(args, Some(s.task), Some(s.algo))?;
+            Ok((*s, TrainConfig { steps: steps[s.task.name()], ..s.config(&base) }))
+        })
+        .collect::<anyhow::Result<_>>()?;
     for (spec, cfg) in &runs {
         cfg.validate().with_context(|| format!("invalid settings for {}", spec.label()))?;
     }

@@ -1,6 +1,8 @@
 //! `TrainConfig`: everything a training run needs, as one TOML file
 //! (`D/config.toml` of every run, re-runnable with `--config`), with
-//! command-line overrides applied on top.
+//! command-line overrides applied on top, over the defaults of its task ([`task_defaults`]).
+
+pub mod task_defaults;
 
 use anyhow::Context;
 use serde::{Deserialize, Serialize};
@@ -136,6 +138,10 @@ impl std::str::FromStr for DemoSet {
 pub struct TrainConfig {
     /// Task: pusher, striker or thrower.
     pub task: String,
+    /// Start from the defaults of the task where they differ from the global ones (today
+    /// Thrower's σ floor for trgail, gail and ppo: [`task_defaults`]); false = the global
+    /// defaults for every task. Read when the config is loaded, not by the run.
+    pub task_defaults: bool,
     /// Optional MJCF file to use instead of the embedded model.
     pub model: Option<PathBuf>,
     /// Algorithm.
@@ -199,6 +205,7 @@ impl Default for TrainConfig {
     fn default() -> Self {
         TrainConfig {
             task: "pusher".into(),
+            task_defaults: true,
             model: None,
             algo: Algo::Trgail,
             reward: RewardKind::Task,
