@@ -85,6 +85,11 @@ pub struct PaperArgs {
     /// sets task, algo, trajectories and seed, and --steps/--eval-episodes override it.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
+    /// Start each run from its task's own defaults (today Thrower's σ floor for trgail, gail
+    /// and ppo) under --config's keys; false = the global defaults for every task, as grids
+    /// made before 2026-12-25 ran [default: the config's task_defaults, true].
+    #[arg(long, value_name = "BOOL")]
+    pub task_defaults: Option<bool>,
     /// Episodes of the deterministic evaluation of each run's best and final policy
     /// [default: the config's eval_episodes, 100].
     #[arg(long, value_name = "N", value_parser = parse_eval_episodes)]

@@ -225,7 +225,7 @@ pub fn paper(args: &PaperArgs) -> anyhow::Result<()> {
 /// `--steps` (its entry for every task; [`plan_grid`] applies the per-task ones),
 /// `--eval-episodes` and `--record` applied.
 fn base_config(args: &PaperArgs, task: Option<Task>, algo: Option<Algo>) -> anyhow::Result<TrainConfig> {
-    let mut base = TrainConfig::layered(args.config.as_deref(), task, algo, None)?;
+    let mut base = TrainConfig::layered(args.config.as_deref(), task, algo, args.task_defaults)?;
     if let Some(s) = args.steps_all() {
         base.steps = s;
     }
