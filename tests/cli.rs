@@ -277,14 +277,14 @@ fn toml_at<'a>(table: &'a toml::Value, key: &str) -> Option<&'a toml::Value> {
     key.split('.').try_fold(table, |v, k| v.get(k))
 }
 
-#[test]
-fn help_defaults_are_what_a_run_uses() {
-    // A default `trgail train`, stopped once it has written its config.toml.
-    let dir = std::env::temp_dir().join(format!("trgail-cli-defaults-{}", std::process::id()));
+/// The config.toml a `trgail train` with `args` writes (the run stopped once it has).
+fn written_config(args: &[&str]) -> toml::Value {
+    let dir = std::env::temp_dir().join(format!("trgail-cli-defaults-{}-{}", std::process::id(), args.join("-")));
     let _ = std::fs::remove_dir_all(&dir);
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_trgail"))
         .args(["train", "--no-progress", "--run-dir"])
         .arg(&dir)
+        .args(args)
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
@@ -295,25 +295,48 @@ fn help_defaults_are_what_a_run_uses() {
     });
     let _ = child.kill();
     let _ = child.wait();
-    let written: toml::Value = toml::from_str(&written).unwrap();
-    let mut checked = 0;
+    let _ = std::fs::remove_dir_all(&dir);
+    toml::from_str(&written).unwrap()
+}
+
+/// Checks that `shown` (a help's default, "unset, …" for none) is `key`'s value in `written`.
+fn assert_shown(written: &toml::Value, key: &str, shown: &str, what: &str) {
+    match toml_at(written, key) {
+        None => assert!(shown.starts_with("unset"), "{what}: {key} defaults to {shown}, the run has it unset"),
+        Some(toml::Value::String(s)) => assert_eq!(shown, s, "{what}: {key}"),
+        Some(v) => {
+            let parsed: toml::Value = toml::from_str(&format!("x = {shown}")).unwrap_or_else(|e| panic!("{key}: {shown}: {e}"));
+            assert_eq!(&parsed["x"], v, "{what}: {key}");
+        }
+    }
+}
+
+#[test]
+fn help_defaults_are_what_a_run_uses() {
+    // A default `trgail train` and a Thrower one (whose task defaults the help notes).
+    let (written, thrower) = (written_config(&[]), written_config(&["--task", "thrower"]));
+    let (mut checked, mut notes_checked) = (0, 0);
     for role in ["train", "learner", "discriminator", "actor", "expert-stream", "bench train"] {
         for (key, shown) in help_defaults(role) {
             checked += 1;
-            match toml_at(&written, &key) {
-                None => assert!(shown.starts_with("unset"), "{role} --help: {key} defaults to {shown}, the run has it unset"),
-                Some(toml::Value::String(s)) => assert_eq!(&shown, s, "{role} --help: {key}"),
-                Some(v) => {
-                    let parsed: toml::Value = toml::from_str(&format!("x = {shown}")).unwrap_or_else(|e| panic!("{key}: {shown}: {e}"));
-                    assert_eq!(&parsed["x"], v, "{role} --help: {key}");
-                }
+            // "VALUE; thrower: VALUE (ALGOS)": the global default, then each task's own.
+            let mut parts = shown.split("; ");
+            let global = parts.next().unwrap();
+            assert_shown(&written, &key, global, &format!("{role} --help"));
+            for note in parts {
+                let (task, rest) = note.split_once(": ").unwrap_or_else(|| panic!("{key}: note {note:?}"));
+                let (value, algos) = rest.rsplit_once(" (").unwrap_or_else(|| panic!("{key}: note {note:?}"));
+                assert_eq!(task, "thrower", "{key}: a note for a task this test does not run");
+                assert!(algos.contains("trgail"), "{key}: {note} (the test's run is trgail)");
+                assert_shown(&thrower, &key, value, &format!("{role} --help, thrower"));
+                notes_checked += 1;
             }
         }
     }
     // train alone shows every run-config flag.
     assert!(checked >= 30 + 10, "only {checked} defaults found");
+    assert!(notes_checked >= 3, "only {notes_checked} task defaults found");
     assert!(help_defaults("train").iter().any(|(k, v)| k == "disc.publish_every" && v == "2"));
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// SIGPIPE's disposition in a running process, from /proc: whether it is ignored.

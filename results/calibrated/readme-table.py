@@ -11,10 +11,12 @@ def budget_of(path):
     return int(m.group(1)) if m else 0
 
 
-# The grids beside the main one by budget (thrower-5m before thrower-20m), each 5M grid with
-# the default policy start (σ 1) before the σ 4.5 ones, in the order LABELS lists them (the
-# re-run of the defaults with the new selection first).
+# The grids beside the main one by budget (thrower-5m before thrower-20m), in the order LABELS
+# lists them: Thrower's task defaults first, then the global defaults, the re-run of them with
+# the new selection, the other σ 1 variants, the σ 4.5 ones.
 LABELS = {
+    "thrower-5m-floor-release": "**Thrower's task defaults** since 2026-12-25: for trgail, gail and ppo the policy's log σ held at or above 0 for the first half of the run, then released to −1 (the values of `results/calibrated/thrower-floor-release.toml`, white action noise); the bc, bc+ppo and trgail+bc cells, which the task defaults leave as they were, are the grids' that ran them (run-parts.sh part 176)",
+    "thrower-5m": "the global defaults, Thrower's until 2026-12-25",
     "thrower-5m-selected": "the defaults again, the best policy chosen between the training-best and the final one on selection episodes of its own",
     "thrower-5m-success": "the defaults with the agent's successful episodes joining D's demonstrations (`success_share` 0.5)",
     "thrower-5m-success0.1": "as the one above at a share of 0.1",
@@ -24,7 +26,6 @@ LABELS = {
     "striker-3m-nogoal": "Striker's defaults with D blind to the goal's columns (`ignore_obs` [20, 21, 22])",
     "thrower-5m-nogoal": "the defaults with D blind to the goal's columns (`ignore_obs` [20, 21, 22])",
     "thrower-5m-noise0.95-floor": "the actors' action noise correlated in time (`noise_correlation` 0.95) and the policy's log σ held at or above 0 for the first half, then released to −1 (`results/calibrated/thrower-noise0.95-floor.toml`)",
-    "thrower-5m-floor-release": "white action noise (the default) and the policy's log σ held at or above 0 for the first half, then released to −1 (`results/calibrated/thrower-floor-release.toml`)",
     "thrower-5m-floor-pinned": "the released floor of the one above, pinned: log σ held on the floor as it falls (`pin_log_std`, `results/calibrated/thrower-floor-pinned.toml`)",
     "thrower-5m-floor-release-constlr": "the released floor with PPO's learning rate held at 3e-4 (`anneal_lr` false, `results/calibrated/thrower-floor-release-constlr.toml`)",
     "thrower-5m-floor-release-successes": "the released floor with demonstrations without the expert's misses (`results/calibrated/thrower-floor-release-successes.toml`)",

@@ -14,6 +14,13 @@ grid() { local dir=$1 task=$2 steps=$3; shift 3; "$bin" experiment paper --out "
 # Thrower at its task defaults (the released sigma floor for trgail, gail and ppo), from part
 # 176 on: the same grid as run_fl's, whose config file holds those values.
 run_def() { "$bin" experiment paper --out "$out/thrower-5m-floor-release" --tasks thrower --steps 5000000 "$@"; }
+# The rows the task defaults leave as they were (bc, bc+ppo, trgail+bc: no floor) are copied
+# into that grid from the grids that ran them; `run_def --dry-run` shows them cached.
+reuse_def() {
+  local to=$out/thrower-5m-floor-release/cells
+  cp -n "$out"/cells/thrower-bc-[0-9]*traj-seed*.json "$to"/
+  cp -n "$out"/thrower-5m/cells/thrower-bc-ppo-*.json "$out"/thrower-5m/cells/thrower-trgail-bc-*.json "$to"/
+}
 # Thrower at 5M steps (the budget the issue allows it; its 3M curves were still rising).
 run_5m() { grid thrower-5m thrower 5000000 "$@"; }
 # Thrower GAIL at 20M steps: its 5M curves were still rising (the paper authors' code runs to 50M).
@@ -247,23 +254,25 @@ case $part in
   173|all) run_fls --trajectories 15 --algos gail --seed-list 3 ;;&
   174|all) run_flc --trajectories 15 --algos gail --seed-list 4 ;;&
   175|all) run_fls --trajectories 15 --algos gail --seed-list 4 ;;&
-  # The Thrower grid at its task defaults: PPO's row, then the TRGAIL cells whose seeds 0-1
-  # ran as ablations, then GAIL (parts run two side by side).
-  176|all) run_def --algos ppo --seed-list 0 ;;&
-  177|all) run_def --algos ppo --seed-list 1 ;;&
-  178|all) run_def --algos ppo --seed-list 2 ;;&
-  179|all) run_def --algos ppo --seed-list 3 ;;&
-  180|all) run_def --algos ppo --seed-list 4 ;;&
-  181|all) run_def --trajectories 15 --algos trgail --seed-list 0 ;;&
-  182|all) run_def --trajectories 10 --algos trgail --seed-list 0 ;;&
-  183|all) run_def --trajectories 15 --algos trgail --seed-list 1 ;;&
-  184|all) run_def --trajectories 10 --algos trgail --seed-list 1 ;;&
-  185|all) run_def --trajectories 15 --algos gail --seed-list 0 ;;&
-  186|all) run_def --trajectories 15 --algos gail --seed-list 1 ;;&
-  187|all) run_def --trajectories 10 --algos gail --seed-list 0 ;;&
-  188|all) run_def --trajectories 10 --algos gail --seed-list 1 ;;&
-  189|all) run_def --trajectories 10 --algos gail --seed-list 2 ;;&
-  190|all) run_def --trajectories 10 --algos gail --seed-list 3 ;;&
-  191|all) run_def --trajectories 10 --algos gail --seed-list 4 ;;&
+  # The Thrower grid at its task defaults: the rows it shares with the earlier grids, PPO's
+  # row, then the TRGAIL cells whose seeds 0-1 ran as ablations, then GAIL (parts run two
+  # side by side).
+  176|all) reuse_def ;;&
+  177|all) run_def --algos ppo --seed-list 0 ;;&
+  178|all) run_def --algos ppo --seed-list 1 ;;&
+  179|all) run_def --algos ppo --seed-list 2 ;;&
+  180|all) run_def --algos ppo --seed-list 3 ;;&
+  181|all) run_def --algos ppo --seed-list 4 ;;&
+  182|all) run_def --trajectories 15 --algos trgail --seed-list 0 ;;&
+  183|all) run_def --trajectories 10 --algos trgail --seed-list 0 ;;&
+  184|all) run_def --trajectories 15 --algos trgail --seed-list 1 ;;&
+  185|all) run_def --trajectories 10 --algos trgail --seed-list 1 ;;&
+  186|all) run_def --trajectories 15 --algos gail --seed-list 0 ;;&
+  187|all) run_def --trajectories 15 --algos gail --seed-list 1 ;;&
+  188|all) run_def --trajectories 10 --algos gail --seed-list 0 ;;&
+  189|all) run_def --trajectories 10 --algos gail --seed-list 1 ;;&
+  190|all) run_def --trajectories 10 --algos gail --seed-list 2 ;;&
+  191|all) run_def --trajectories 10 --algos gail --seed-list 3 ;;&
+  192|all) run_def --trajectories 10 --algos gail --seed-list 4 ;;&
   *) ;;
 esac

@@ -48,7 +48,7 @@ impl TrainConfig {
             let algo = algo.unwrap_or(d.algo);
             return Ok(match task_defaults.unwrap_or(d.task_defaults) {
                 true => TrainConfig::defaults_for(task, algo),
-                false => TrainConfig { task: task.name().to_string(), algo, ..d },
+                false => TrainConfig { task: task.name().to_string(), algo, task_defaults: false, ..d },
             });
         };
         let text = std::fs::read_to_string(path).with_context(|| format!("cannot read config {}", path.display()))?;
@@ -109,13 +109,15 @@ pub fn task_default_notes(key: &str) -> Vec<String> {
         let v = toml::Value::try_from(c).ok()?;
         key.split('.').try_fold(&v, |v, k| v.get(k)).cloned()
     };
-    let global = value(&TrainConfig::default());
     let mut notes = Vec::new();
     for task in Task::ALL {
         let differing: Vec<(Algo, Option<toml::Value>)> = Algo::ALL
             .into_iter()
-            .map(|a| (a, value(&TrainConfig::defaults_for(task, a))))
-            .filter(|(_, v)| *v != global)
+            .filter_map(|a| {
+                let global = TrainConfig { task: task.name().to_string(), algo: a, ..TrainConfig::default() };
+                let own = value(&TrainConfig::defaults_for(task, a));
+                (own != value(&global)).then_some((a, own))
+            })
             .collect();
         let Some((_, Some(v))) = differing.first() else { continue };
         let algos: Vec<&str> = differing.iter().map(|(a, _)| a.name()).collect();
@@ -166,7 +168,9 @@ mod tests {
         assert_eq!(c.ppo, TrainConfig::default().ppo);
         assert!(!c.task_defaults);
         let c = TrainConfig::layered(None, Some(Task::Thrower), None, Some(false)).unwrap();
-        assert_eq!((c.task.as_str(), c.ppo.min_log_std), ("thrower", None));
+        assert_eq!((c.task.as_str(), c.ppo.min_log_std, c.task_defaults), ("thrower", None, false));
+        // The run's config.toml says so, and reads back without the floor.
+        assert_eq!(layered(&c.to_toml().unwrap(), None, None), c);
         let c = TrainConfig::layered(None, Some(Task::Thrower), None, None).unwrap();
         assert_eq!(c, TrainConfig::defaults_for(Task::Thrower, Algo::Trgail));
     }
@@ -193,7 +197,9 @@ mod tests {
     fn the_help_notes_name_the_task_and_its_algorithms() {
         assert_eq!(task_default_notes("ppo.min_log_std"), ["thrower: 0.0 (trgail, gail, ppo)"]);
         assert_eq!(task_default_notes("ppo.min_log_std_end"), ["thrower: -1.0 (trgail, gail, ppo)"]);
-        assert!(task_default_notes("steps").is_empty());
+        for key in ["steps", "task", "algo", "task_defaults", "ppo.learning_rate"] {
+            assert!(task_default_notes(key).is_empty(), "{key}");
+        }
         assert!(task_default_notes("no.such.key").is_empty());
     }
 }
