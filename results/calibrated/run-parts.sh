@@ -274,5 +274,20 @@ case $part in
   190|all) run_def --trajectories 10 --algos gail --seed-list 2 ;;&
   191|all) run_def --trajectories 10 --algos gail --seed-list 3 ;;&
   192|all) run_def --trajectories 10 --algos gail --seed-list 4 ;;&
+  193|all) run_def --trajectories 5 --algos gail --seed-list 0 ;;&
+  194|all) run_def --trajectories 5 --algos gail --seed-list 1 ;;&
+  195|all) run_def --trajectories 5 --algos gail --seed-list 2 ;;&
+  196|all) run_def --trajectories 5 --algos gail --seed-list 3 ;;&
+  197|all) run_def --trajectories 5 --algos gail --seed-list 4 ;;&
+  198|all) run_def --trajectories 1 --algos gail --seed-list 0 ;;&
+  199|all) run_def --trajectories 1 --algos gail --seed-list 1 ;;&
+  200|all) run_def --trajectories 1 --algos gail --seed-list 2 ;;&
+  201|all) run_def --trajectories 1 --algos gail --seed-list 3 ;;&
+  202|all) run_def --trajectories 1 --algos gail --seed-list 4 ;;&
+  # The paper's weighting to three seeds (seeds 0-1 are parts 160-167).
+  203|all) run_def --trajectories 15 --algos trgail:paper-weighting --seed-list 2 ;;&
+  204|all) run_def --trajectories 10 --algos trgail:paper-weighting --seed-list 2 ;;&
+  205|all) run_def --trajectories 5 --algos trgail:paper-weighting --seed-list 2 ;;&
+  206|all) run_def --trajectories 1 --algos trgail:paper-weighting --seed-list 2 ;;&
   *) ;;
 esac
