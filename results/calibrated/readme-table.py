@@ -26,7 +26,7 @@ LABELS = {
     "striker-3m-nogoal": "Striker's defaults with D blind to the goal's columns (`ignore_obs` [20, 21, 22])",
     "thrower-5m-nogoal": "the defaults with D blind to the goal's columns (`ignore_obs` [20, 21, 22])",
     "thrower-5m-noise0.95-floor": "the actors' action noise correlated in time (`noise_correlation` 0.95) and the policy's log σ held at or above 0 for the first half, then released to −1 (`results/calibrated/thrower-noise0.95-floor.toml`)",
-    "thrower-5m-floor-pinned": "the released floor of the one above, pinned: log σ held on the floor as it falls (`pin_log_std`, `results/calibrated/thrower-floor-pinned.toml`)",
+    "thrower-5m-floor-pinned": "the released floor of Thrower's task defaults, pinned: log σ held on the floor as it falls (`pin_log_std`, `results/calibrated/thrower-floor-pinned.toml`)",
     "thrower-5m-floor-release-constlr": "the released floor with PPO's learning rate held at 3e-4 (`anneal_lr` false, `results/calibrated/thrower-floor-release-constlr.toml`)",
     "thrower-5m-floor-release-successes": "the released floor with demonstrations without the expert's misses (`results/calibrated/thrower-floor-release-successes.toml`)",
     "thrower-5m-sigma4.5": "policy σ starting at 4.5 instead of the default 1",
