@@ -42,15 +42,8 @@ impl TrainConfig {
         algo: Option<Algo>,
         task_defaults: Option<bool>,
     ) -> anyhow::Result<TrainConfig> {
-        let Some(path) = file else {
-            let d = TrainConfig::default();
-            let task = task.unwrap_or_else(|| d.task.parse().expect("the default task is a task"));
-            let algo = algo.unwrap_or(d.algo);
-            return Ok(match task_defaults.unwrap_or(d.task_defaults) {
-                true => TrainConfig::defaults_for(task, algo),
-                false => TrainConfig { task: task.name().to_string(), algo, task_defaults: false, ..d },
-            });
-        };
+        // No file: an empty one, which sets no key.
+        let Some(path) = file else { return TrainConfig::layered_toml("", "(none)", task, algo, task_defaults) };
         let text = std::fs::read_to_string(path).with_context(|| format!("cannot read config {}", path.display()))?;
         TrainConfig::layered_toml(&text, &path.display().to_string(), task, algo, task_defaults)
     }
