@@ -65,10 +65,14 @@ pub fn mcap_log(data: &[u8]) {
     });
 }
 
-/// The run-config parser and its validation on `data` as TOML.
+/// The run-config parser and its validation on `data` as TOML, alone and layered on the
+/// task defaults of its task and algorithm (how a run loads it).
 pub fn run_config(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else { return };
     if let Ok(cfg) = TrainConfig::from_toml(text, "fuzz.toml") {
+        let _ = cfg.validate();
+    }
+    if let Ok(cfg) = TrainConfig::layered_toml(text, "fuzz.toml", None, None, None) {
         let _ = cfg.validate();
     }
 }

@@ -141,7 +141,11 @@ fn helpers_exit_with_failure_when_the_learner_vanishes() {
     run.role("learner", "learner", &["--algo", "ppo", "--steps", "50000000", "--run-dir", &d]);
     run.role("expert", "expert-stream", &["--learner-timeout", "2"]);
     run.role("a0", "actor", &["--id", "a0", "--learner-timeout", "2"]);
-    run.wait(Duration::from_secs(60), "a first update", |r| r.version() >= 1);
+    // A helper counts the learner's leaving only once it has seen it alive (one that starts
+    // first waits for a learner): kill it only once both have.
+    run.wait(Duration::from_secs(60), "a first update, and both helpers seeing the learner", |r| {
+        r.version() >= 1 && ["a0", "expert"].iter().all(|n| r.log(n).contains(trgail::run::LEARNER_SEEN))
+    });
     run.kill("learner");
     let t = Instant::now();
     for name in ["a0", "expert"] {
@@ -150,7 +154,7 @@ fn helpers_exit_with_failure_when_the_learner_vanishes() {
             if let Some(s) = c.try_wait().unwrap() {
                 break s;
             }
-            assert!(t.elapsed() < Duration::from_secs(30), "{name} still running 30 s after the learner died");
+            assert!(t.elapsed() < Duration::from_secs(30), "{name} still running 30 s after the learner died:\n{}", run.log(name));
             std::thread::sleep(Duration::from_millis(50));
         };
         assert!(!status.success(), "{name} exited 0 although the learner never finished:\n{}", run.log(name));

@@ -32,7 +32,7 @@ mod watch;
 
 pub use context::{RunContext, Timeouts};
 pub use role::{join_all, spawn, Role, Running};
-pub use watch::RunEnd;
+pub use watch::{RunEnd, LEARNER_SEEN};
 
 /// Default of `--idle-timeout`: a role with no input for this many seconds stops.
 pub const IDLE_TIMEOUT_S: f64 = 120.0;

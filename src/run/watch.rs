@@ -73,6 +73,10 @@ const RUNNING: u8 = 0;
 const DONE: u8 = 1;
 const GONE: u8 = 2;
 
+/// What a [`LearnerWatch`] logs when it sees a learner alive (first, or back after leaving):
+/// from then on the learner's leaving counts.
+pub const LEARNER_SEEN: &str = "the learner is alive";
+
 /// A watch on the run's learner; dropping it ends the watch.
 pub struct LearnerWatch {
     _alive: zenoh::pubsub::Subscriber<()>,
@@ -106,12 +110,16 @@ impl LearnerWatch {
             while !stop.load(Ordering::Relaxed) {
                 match rx.recv_timeout(Duration::from_millis(100)) {
                     Ok((id, true)) => {
+                        if live.is_empty() {
+                            tracing::info!(learner = %id, "{LEARNER_SEEN}");
+                        }
                         live.insert(id);
                         gone_since = None;
                     }
                     Ok((id, false)) => {
                         live.remove(&id);
                         if live.is_empty() {
+                            tracing::info!(learner = %id, "the learner left: stopping unless it is back within {timeout:?}");
                             gone_since = Some(Instant::now());
                         }
                     }
@@ -217,5 +225,31 @@ mod tests {
         }
         watch.outcome("recorder").unwrap();
         drop(finished);
+    }
+
+    /// A learner not yet seen does not count as gone (a helper started first waits for it);
+    /// one seen and then gone unfinished for the timeout stops the watch with failure.
+    #[test]
+    fn a_learner_gone_unfinished_fails_the_watch_only_once_seen() {
+        let port = crate::transport::free_port().unwrap();
+        let learner = Bus::open(&ZenohArgs::loopback("gone-unfinished", Some(port), None), "learner").unwrap();
+        let helper = Bus::open(&ZenohArgs::loopback("gone-unfinished", None, Some(port)), "actor").unwrap();
+        let stop = Arc::new(AtomicBool::new(false));
+        let timeout = Duration::from_millis(300);
+        let watch = LearnerWatch::start(&helper, Some(timeout), stop.clone()).unwrap().unwrap();
+        std::thread::sleep(4 * timeout);
+        assert!(!stop.load(Ordering::SeqCst), "stopped for a learner it never saw");
+        let token = learner.alive_token("learner").unwrap();
+        std::thread::sleep(4 * timeout);
+        assert!(!stop.load(Ordering::SeqCst), "stopped while the learner was alive");
+        drop(token);
+        let t = Instant::now();
+        while !stop.load(Ordering::SeqCst) {
+            assert!(t.elapsed() < Duration::from_secs(10), "still watching {:?} after the learner left", t.elapsed());
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        assert!(t.elapsed() >= timeout, "stopped before the timeout: {:?}", t.elapsed());
+        let err = watch.outcome("actor").unwrap_err().to_string();
+        assert!(err.contains("without finishing the run"), "{err}");
     }
 }
