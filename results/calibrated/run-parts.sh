@@ -289,5 +289,8 @@ case $part in
   204|all) run_def --trajectories 10 --algos trgail:paper-weighting --seed-list 2 ;;&
   205|all) run_def --trajectories 5 --algos trgail:paper-weighting --seed-list 2 ;;&
   206|all) run_def --trajectories 1 --algos trgail:paper-weighting --seed-list 2 ;;&
+  # The adaptive w_il at the task defaults, where TRGAIL's seeds split (1 and 5 traj).
+  207|all) run_def --trajectories 1 --algos trgail:adaptive --seed-list 1 ;;&
+  208|all) run_def --trajectories 5 --algos trgail:adaptive --seed-list 0 ;;&
   *) ;;
 esac
