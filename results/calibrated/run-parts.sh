@@ -292,5 +292,9 @@ case $part in
   # The adaptive w_il at the task defaults, where TRGAIL's seeds split (1 and 5 traj).
   207|all) run_def --trajectories 1 --algos trgail:adaptive --seed-list 1 ;;&
   208|all) run_def --trajectories 5 --algos trgail:adaptive --seed-list 0 ;;&
+  209|all) run_def --trajectories 1 --algos trgail:adaptive --seed-list 0 ;;&
+  210|all) run_def --trajectories 1 --algos trgail:adaptive --seed-list 2 ;;&
+  211|all) run_def --trajectories 5 --algos trgail:adaptive --seed-list 1 ;;&
+  212|all) run_def --trajectories 5 --algos trgail:adaptive --seed-list 2 ;;&
   *) ;;
 esac
