@@ -256,7 +256,7 @@ case $part in
   175|all) run_fls --trajectories 15 --algos gail --seed-list 4 ;;&
   # The Thrower grid at its task defaults: the rows it shares with the earlier grids, PPO's
   # row, then the TRGAIL cells whose seeds 0-1 ran as ablations, then GAIL (parts run two
-  # side by side). Parts 176-206 all ran (2026-12-25).
+  # side by side). Parts 176-212 all ran (2026-12-25).
   176|all) reuse_def ;;&
   177|all) run_def --algos ppo --seed-list 0 ;;&
   178|all) run_def --algos ppo --seed-list 1 ;;&
